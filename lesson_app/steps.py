@@ -1,8 +1,10 @@
 """Steps, in the lecture's order, loaded from `steps/NN_<id>.toml`.
 
-A step file declares: id, title, slide, the "what to notice" text, its knobs, its presets, its
+A step file declares: id, title, slide, a one-line summary, the "what to notice" text, its knobs, its presets, its
 GLSL program and the passes its frame needs. `extends = "<id>"` takes another step's knobs (so a
-knob such as the shadow-map size is declared once and PCF only adds its kernel)."""
+knob such as the shadow-map size is declared once and PCF only adds its kernel); `drop = [...]`
+leaves out inherited knobs the step's program no longer reads (step 4 chooses its kernel per
+pixel, so PCF's fixed `kernel` would be a slider that does nothing)."""
 
 from __future__ import annotations
 
@@ -16,8 +18,8 @@ from lesson_app.errors import LessonError, near_miss
 from lesson_app.knobs import Knob, KnobValues
 from lesson_app.tomlio import load_toml
 
-_FIELDS = {"id", "title", "slide", "notice", "lesson", "extends", "program", "passes", "knobs",
-           "choices", "defaults", "presets"}
+_FIELDS = {"id", "title", "slide", "summary", "notice", "lesson", "extends", "drop", "program",
+           "passes", "knobs", "choices", "defaults", "presets"}
 
 
 @dataclass(frozen=True)
@@ -41,6 +43,7 @@ class Step:
     presets: dict[str, Preset] = field(default_factory=dict)
     path: Path | None = None
     basis: str = "03_csm/basis.frag"  # the basis-image shader, for steps with a `basis` pass
+    summary: str = ""  # one line: what the step adds (the README's table of steps)
 
     @property
     def tag(self) -> str:
@@ -84,6 +87,11 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
             if name in knobs and knobs[name].help != knob.help:
                 raise LessonError(f"{where}: the steps it extends declare '{name}' differently")
             knobs.setdefault(name, knob)
+    for name in raw.get("drop", []):
+        if name not in knobs:
+            raise LessonError(f"{where}: drop: '{name}' is not a knob of the steps it extends"
+                              f"{near_miss(name, knobs)}")
+        del knobs[name]
     for i, table in enumerate(raw.get("knobs", [])):
         knob = Knob.from_toml(table, f"{where}: knobs[{i}]")
         if knob.name in knobs:
@@ -101,6 +109,7 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
         if name not in knobs:
             raise LessonError(f"{where}: defaults: no knob '{name}'{near_miss(name, knobs)}")
         knobs[name] = knobs[name].with_default(value)
+    _check_keys(where, knobs)
     presets = {}
     for name, table in raw.get("presets", {}).items():
         preset = Preset(name, table.get("about", ""), dict(table.get("set", {})))
@@ -115,7 +124,20 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
     return Step(number=int(m.group(1)), id=raw["id"], title=raw["title"], slide=str(raw["slide"]),
                 notice=raw["notice"].strip(), lesson=raw.get("lesson", "").strip(),
                 program=program, passes=tuple(raw["passes"]), knobs=knobs,
-                presets=presets, path=path, basis=basis)
+                presets=presets, path=path, basis=basis,
+                summary=" ".join(str(raw.get("summary", "")).split()))
+
+
+def _check_keys(where: str, knobs: dict[str, Knob]) -> None:
+    """A window shortcut belongs to one knob of a step: with two, the second would never be
+    reached (the key runs the first)."""
+    owner: dict[str, str] = {}
+    for name, knob in knobs.items():
+        key = knob.key.upper()
+        if key and key in owner:
+            raise LessonError(f"{where}: knobs '{owner[key]}' and '{name}' both take key '{knob.key}'")
+        if key:
+            owner[key] = name
 
 
 @lru_cache(maxsize=None)

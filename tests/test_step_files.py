@@ -1,0 +1,138 @@
+"""What a step file may declare, checked when the steps load: one knob per window key, inherited
+knobs dropped by name; and, on the shipped steps, that every knob a step shows does something:
+its uniform is live in one of the programs the step's frame runs, or the engine looks it up."""
+
+import pytest
+
+from lesson_app.errors import LessonError
+from lesson_app.headless import Job, shared_gpu
+from lesson_app.knobs import KnobValues
+from lesson_app.renderer import Renderer
+from lesson_app.steps import _load_all, all_steps, get_step
+
+BASE = """id = "{id}"
+title = "t"
+slide = "1"
+notice = "n"
+passes = ["gbuffer", "depth", "visibility", "compose"]
+{extra}
+[program]
+frag = "01_shadow_map/visibility.frag"
+"""
+KNOB = """
+[[knobs]]
+name = "{name}"
+type = "int"
+default = 1
+help = "{name}"
+key = "{key}"
+"""
+
+
+def _load(tmp_path, files: dict[str, str]):
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    _load_all.cache_clear()
+    try:
+        return _load_all(tmp_path)
+    finally:
+        _load_all.cache_clear()
+
+
+def test_two_knobs_on_one_key_are_refused_naming_both(tmp_path):
+    text = BASE.format(id="a", extra="") + KNOB.format(name="first", key="T") + KNOB.format(name="second", key="t")
+    with pytest.raises(LessonError) as e:
+        _load(tmp_path, {"01_a.toml": text})
+    msg = str(e.value)
+    assert "01_a.toml" in msg and "'first'" in msg and "'second'" in msg and "\n" not in msg
+
+
+def test_an_inherited_key_clash_is_refused_too(tmp_path):
+    parent = BASE.format(id="a", extra="") + KNOB.format(name="first", key="T")
+    child = BASE.format(id="b", extra='extends = "a"') + KNOB.format(name="second", key="T")
+    with pytest.raises(LessonError, match="'first' and 'second' both take key 'T'"):
+        _load(tmp_path, {"01_a.toml": parent, "02_b.toml": child})
+
+
+def test_drop_removes_an_inherited_knob_and_refuses_an_unknown_one(tmp_path):
+    parent = BASE.format(id="a", extra="") + KNOB.format(name="first", key="T") + KNOB.format(name="other", key="O")
+    child = BASE.format(id="b", extra='extends = "a"\ndrop = ["first"]')
+    steps = _load(tmp_path, {"01_a.toml": parent, "02_b.toml": child})
+    assert list(steps[1].knobs) == ["other"] and list(steps[0].knobs) == ["first", "other"]
+    bad = BASE.format(id="b", extra='extends = "a"\ndrop = ["frist"]')
+    with pytest.raises(LessonError, match="drop: 'frist' is not a knob.*did you mean 'first'"):
+        _load(tmp_path, {"01_a.toml": parent, "02_b.toml": bad})
+
+
+def test_shipped_steps_have_unique_keys_that_no_window_key_shadows():
+    from lesson_app.window.input import _FIXED, action
+
+    for step in all_steps():
+        keys = [k.key.upper() for k in step.knobs.values() if k.key]
+        assert len(keys) == len(set(keys)), (step.id, keys)
+        for knob in step.knobs.values():
+            if knob.key:  # the key reaches its knob in the window's dispatcher
+                import glfw
+
+                code = getattr(glfw, f"KEY_{knob.key.upper()}")
+                assert code not in _FIXED, (step.id, knob.name)
+                assert action(code, 0, step.knobs) == ("knob", knob.name, 1)
+
+
+def test_step4_and_step6_show_no_fixed_kernel():
+    for sid in ("filter_size", "env_shadows"):
+        assert "kernel" not in get_step(sid).knobs and "kernel_shape" not in get_step(sid).knobs
+    assert "kernel" in get_step("csm").knobs  # CSM's fixed filter keeps it
+
+
+class _Recording(dict):
+    """The knob values, remembering which ones engine code looked up by name."""
+
+    def __init__(self, values):
+        super().__init__(values)
+        self.read = set()
+
+    def __getitem__(self, name):
+        self.read.add(name)
+        return super().__getitem__(name)
+
+    def get(self, name, default=None):
+        self.read.add(name)
+        return super().get(name, default)
+
+
+def _settings(step):
+    """The default knob values, then each enum choice and each flipped bool on its own: a knob
+    may matter only in one mode of another (the blur's kernel shape under `filter = blur`)."""
+    yield {}
+    for knob in step.knobs.values():
+        if knob.type == "enum":
+            for choice in knob.choices:
+                if choice != knob.default:
+                    yield {knob.name: choice}
+        elif knob.type == "bool":
+            yield {knob.name: not knob.default}
+
+
+@pytest.mark.parametrize("step_id", [s.id for s in all_steps()])
+def test_every_knob_a_step_shows_is_read(step_id, monkeypatch):
+    # uniforms() hands every value to every program; that is not a read of any one knob.
+    monkeypatch.setattr(KnobValues, "uniforms", lambda self: {
+        f"u_{n}": k.uniform_value(dict.__getitem__(self.values, n)) for n, k in self.knobs.items() if k.uniform})
+    step = get_step(step_id)
+    job = Job.make(step_id, size=(32, 24), time=0.7)
+    gpu = shared_gpu()
+    read = set()
+    for setting in _settings(step):
+        knobs = step.knob_values()
+        for name, value in setting.items():
+            knobs.set(name, value)
+        knobs.values = _Recording(knobs.values)
+        r = Renderer(gpu, job.scene, step, knobs, job.size)
+        try:
+            r.render(job.time)
+            live = {name for prog in r._programs.values() for name in prog}
+        finally:
+            r.release()
+        read |= knobs.values.read | {n for n in step.knobs if f"u_{n}" in live}
+    assert set(step.knobs) <= read, f"{step_id} shows knobs nothing reads: {sorted(set(step.knobs) - read)}"
