@@ -35,13 +35,13 @@ COMMAND_MODULES = {
     "bench": "lesson_app.bench.command",
     "figures": "lesson_app.figures.command",
     "split-env": "lesson_app.lights.split_command",
+    "steps": "lesson_app.steps_command",
 }
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="lesson-app", description="Real-time shadows, step by step.")
     sub = parser.add_subparsers(dest="command")
-    sub.add_parser("steps", help="list the steps")
 
     p = sub.add_parser("render", help="render one step headlessly")
     p.add_argument("--step")
@@ -84,14 +84,6 @@ def build_parser() -> argparse.ArgumentParser:
         mod = importlib.import_module(module)
         mod.add_arguments(sub.add_parser(name, help=mod.HELP))
     return parser
-
-
-def cmd_steps(args) -> None:
-    from lesson_app.steps import all_steps
-
-    print(f"{'#':>2}  {'id':<14} {'slide':<12} title")
-    for s in all_steps():
-        print(f"{s.number:>2}  {s.id:<14} {s.slide:<12} {s.title}")
 
 
 def cmd_render(args) -> None:
@@ -183,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     try:
         args = build_parser().parse_args(argv or ["window"])  # no arguments: the window
-        builtin = {"steps": cmd_steps, "render": cmd_render, "window": cmd_window,
+        builtin = {"render": cmd_render, "window": cmd_window,
                    "walkthrough": cmd_walkthrough, "reference": cmd_reference}
         if args.command in builtin:
             builtin[args.command](args)

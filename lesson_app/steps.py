@@ -1,10 +1,11 @@
 """Steps, in the lecture's order, loaded from `steps/NN_<id>.toml`.
 
-A step file declares: id, title, slide, a one-line summary, the "what to notice" text, its knobs, its presets, its
-GLSL program and the passes its frame needs. `extends = "<id>"` takes another step's knobs (so a
-knob such as the shadow-map size is declared once and PCF only adds its kernel); `drop = [...]`
-leaves out inherited knobs the step's program no longer reads (step 4 chooses its kernel per
-pixel, so PCF's fixed `kernel` would be a slider that does nothing)."""
+A step file declares: id, title, slide, a one-line summary, the "what to notice" text, its
+knobs, its presets, its GLSL program and the passes its frame needs. `extends = "<id>"` takes
+another step's knobs (so a knob such as the shadow-map size is declared once and PCF only adds
+its kernel); `drop = [...]` leaves out inherited knobs the step's program no longer reads
+(step 4 chooses its kernel per pixel, so PCF's fixed `kernel` would be a slider that does
+nothing)."""
 
 from __future__ import annotations
 
