@@ -15,6 +15,26 @@ class _Parser(argparse.ArgumentParser):
         raise LessonError(message)
 
 
+STEP_IDS = "{step ids}"  # in a help text: the ids of the step files, filled in when help is shown
+
+
+class _StepsHelp(argparse.HelpFormatter):
+    """Reads the step files only to show help: parsing stays as quick as without them (loading
+    the steps imports numpy, 40 ms)."""
+
+    def _get_help_string(self, action):
+        text = super()._get_help_string(action)
+        if text and STEP_IDS in text:
+            from lesson_app.steps import all_steps
+
+            try:
+                ids = ", ".join(s.id for s in all_steps())
+            except LessonError as e:
+                ids = f"none readable ({e})"
+            text = text.replace(STEP_IDS, ids.replace("%", "%%"))
+        return text
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene", default="default", help="built-in scene name or a .toml file")
     p.add_argument("--size", default="960x540", help="WIDTHxHEIGHT")
@@ -43,8 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="lesson-app", description="Real-time shadows, step by step.")
     sub = parser.add_subparsers(dest="command")
 
-    p = sub.add_parser("render", help="render one step headlessly")
-    p.add_argument("--step")
+    p = sub.add_parser("render", help="render one step headlessly", formatter_class=_StepsHelp)
+    p.add_argument("--step", help=f"the step to render: {STEP_IDS} (or its number, or NN_<id>)")
     p.add_argument("--compare", metavar="A,B", help="two steps side by side (left A, right B)")
     p.add_argument("--split", type=float, default=0.5, help="with --compare: where A ends (0..1)")
     p.add_argument("--out", required=True, help="PNG to write")
@@ -56,18 +76,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-cache", action="store_true",
                    help="run every pass every frame (no reuse of unchanged shadow maps)")
     p.add_argument("--against-reference", metavar="REF.exr",
-                   help="print V's RMSE, max error and share off by > 0.05 against a reference EXR")
+                   help="print V's RMSE, max error and share off by > 0.05 against a reference EXR "
+                        "(one made by `lesson-app reference` for the same step, scene, knobs, size and time)")
+    p.add_argument("--force", action="store_true",
+                   help="with --against-reference: compare even with a reference made for another "
+                        "frame, or one that does not say (a warning, not an error)")
     _common(p)
 
-    p = sub.add_parser("reference", help="ray-cast ground truth of a step's frame (Embree)")
-    p.add_argument("--step", required=True)
-    p.add_argument("--out", required=True, help="EXR to write (R, G, B, V, A, P.*, E)")
+    p = sub.add_parser("reference", help="ray-cast ground truth of a step's frame (Embree)",
+                       formatter_class=_StepsHelp)
+    p.add_argument("--step", required=True,
+                   help=f"the step whose frame to ray-cast: {STEP_IDS} (or its number, or NN_<id>)")
+    p.add_argument("--out", required=True,
+                   help="EXR to write (R, G, B, V, A, P.*, E; its header records how it was made)")
     p.add_argument("--samples", type=int, default=64, help="rays per pixel and light (stratified)")
     p.add_argument("--png", help="also write the reference picture as a PNG")
     _common(p)
 
-    p = sub.add_parser("window", help="open the classroom window (the default command)")
-    p.add_argument("--step", help="the step to open on (id, tag or number; default the first)")
+    p = sub.add_parser("window", help="open the classroom window (the default command)",
+                       formatter_class=_StepsHelp)
+    p.add_argument("--step", help=f"the step to open on: {STEP_IDS} (or its number, or NN_<id>; "
+                                  "default the first)")
     _common(p)
 
     p = sub.add_parser("walkthrough", help="render every step and its presets to a folder")
@@ -95,8 +124,9 @@ def cmd_render(args) -> None:
         from lesson_app.compare import render_compare
 
         images.check_writable(args.out)
-        picture, results = render_compare(args.compare, args.scene, args.size, args.time,
-                                          args.assignments, args.split, args.env, args.sanitize)
+        with headless.no_compute(args.no_compute):
+            picture, results = render_compare(args.compare, args.scene, args.size, args.time,
+                                              args.assignments, args.split, args.env, args.sanitize)
         images.save_png(args.out, picture)
         if args.explain:
             for name, result in zip(args.compare.split(","), results):
@@ -107,15 +137,24 @@ def cmd_render(args) -> None:
     images.check_writable(args.out)
     if args.exr:
         images.check_writable(args.exr)
+    if not 1 <= args.frames <= 10000:
+        raise LessonError(f"--frames {args.frames}: must be in [1, 10000]")
     ref = None
     if args.against_reference:
+        from dataclasses import replace
+
+        from lesson_app.reference.record import check_made_for
         from lesson_app.reference.truth import load_reference
 
         ref = load_reference(args.against_reference)
-    if not 1 <= args.frames <= 10000:
-        raise LessonError(f"--frames {args.frames}: must be in [1, 10000]")
-    results = headless.render_frames(job, args.frames, headless.shared_gpu(args.no_compute),
-                                     cache=not args.no_cache)
+        # Before any GPU time: a reference for another frame gives a number that means nothing.
+        # The frame compared is the last one written.
+        last = replace(job, time=job.time + (args.frames - 1) * headless.FRAME_STEP)
+        warning = check_made_for(args.against_reference, ref, last, force=args.force)
+        if warning:
+            print(f"lesson-app: warning: {warning}", file=sys.stderr)
+    with headless.no_compute(args.no_compute) as gpu:
+        results = headless.render_frames(job, args.frames, gpu, cache=not args.no_cache)
     result = results[-1]
     images.save_png(args.out, result.srgb8())
     if args.exr:
@@ -140,6 +179,7 @@ def cmd_render(args) -> None:
 
 def cmd_reference(args) -> None:
     from lesson_app import headless, images
+    from lesson_app.reference.record import made_with
     from lesson_app.reference.truth import reference
 
     if not 1 <= args.samples <= 65536:
@@ -147,8 +187,10 @@ def cmd_reference(args) -> None:
     job = headless.Job.make(args.step, args.scene, args.size, args.time, args.assignments, args.preset,
                             args.env, args.sanitize)
     images.check_writable(args.out)
-    outputs = reference(job, headless.shared_gpu(args.no_compute), args.samples, progress=sys.stderr.isatty())
-    images.save_exr(args.out, outputs)
+    record = made_with(job, args.samples)
+    with headless.no_compute(args.no_compute) as gpu:
+        outputs = reference(job, gpu, args.samples, progress=sys.stderr.isatty())
+    images.save_exr(args.out, outputs, record)
     if args.png:
         images.save_png(args.png, images.to_srgb8(outputs["rgb"]))
 

@@ -8,6 +8,7 @@ import numpy as np
 from lesson_app import headless
 from lesson_app.errors import LessonError
 from lesson_app.knobs import KnobValues
+from lesson_app.renderer import Renderer
 from lesson_app.scene.format import load_scene, with_environment
 from lesson_app.steps import get_step
 
@@ -44,6 +45,8 @@ def compose(left: np.ndarray, right: np.ndarray, split: float) -> np.ndarray:
 
 def render_compare(spec: str, scene: str, size, time: float, assignments, split: float = 0.5,
                    env: str | None = None, sanitize: bool = False):
+    """(picture, results): each step on a renderer of its own, released before returning (the
+    results keep their outputs, timings and pass lists, not their GL targets)."""
     from lesson_app.walkthrough import label_corner
 
     names = [s.strip() for s in spec.split(",") if s.strip()]
@@ -60,10 +63,17 @@ def render_compare(spec: str, scene: str, size, time: float, assignments, split:
         headless.check_environment(the_scene)
     size = headless.parse_size(size) if isinstance(size, str) else tuple(size)
     halves, results = [], []
+    gpu = headless.shared_gpu()
     for step, kv in zip(steps, knobs):
         job = headless.Job(step, the_scene, kv, size, float(time))
-        headless.render(job)  # warm-up: compile and allocate outside the timed frame
-        result = headless.render(job)
+        # No reuse of the warm-up's shadow passes: the timed frame runs every pass, as a frame
+        # whose light or geometry moved does.
+        renderer = Renderer(gpu, the_scene, step, kv, size, cache=False)
+        try:
+            headless.render(job, gpu, renderer)  # warm-up: compile and allocate outside the timed frame
+            result = headless.render(job, gpu, renderer)
+        finally:
+            renderer.release()
         results.append(result)
         halves.append(result.srgb8())
     left = label_corner(halves[0], f"{steps[0].title}  {results[0].total_ms:.1f} ms", "left")

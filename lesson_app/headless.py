@@ -3,7 +3,8 @@ tests call. Input is validated before the GPU is touched, so bad input costs not
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -33,6 +34,7 @@ class Job:
     size: tuple[int, int] = (960, 540)
     time: float = 0.0
     preset: str | None = None
+    scene_source: str | None = None  # the name or file the scene was loaded from (--scene)
 
     @staticmethod
     def make(step: str, scene: str = "default", size: str | tuple = (960, 540), time: float = 0.0,
@@ -46,7 +48,7 @@ class Job:
             the_scene = with_environment(the_scene, env, sanitize)
         if "split" in s.passes:  # read and check the map now: bad input costs no GPU time
             check_environment(the_scene)
-        return Job(s, the_scene, knobs, size, float(time), preset)
+        return Job(s, the_scene, knobs, size, float(time), preset, str(scene))
 
 
 def check_environment(scene: Scene) -> None:
@@ -78,18 +80,56 @@ class Result:
 _GPU = None
 
 
-def shared_gpu(no_compute: bool = False):
-    """One headless context per process (creating one costs ~100 ms on llvmpipe)."""
+def shared_gpu():
+    """One headless context per process (creating one costs ~100 ms on llvmpipe). Whether it
+    uses compute shaders is settled when it is made (the GL version, LESSON_APP_NO_COMPUTE) and
+    changed only for the length of a command, by `no_compute`."""
     global _GPU
     if _GPU is None:
         _GPU = context.headless()
-    _GPU.compute = _GPU.ctx.version_code >= context.GL_COMPUTE and not no_compute
     return _GPU
 
 
+@contextmanager
+def no_compute(off: bool = True):
+    """The shared context with compute shaders off (`--no-compute`) while inside: every render
+    of the command takes the fragment-shader paths, whichever function renders it. The choice
+    before comes back afterwards, since a process (the tests) may run several commands."""
+    gpu = shared_gpu()
+    before = gpu.compute
+    gpu.compute = before and not off
+    try:
+        yield gpu
+    finally:
+        gpu.compute = before
+
+
+_OWN = None  # the renderer of the last render() or render_frames() that was given none
+
+
+def own_renderer(gpu, job: Job, cache: bool = True) -> Renderer:
+    """A renderer for a call that brings none. The previous such renderer is released here, not
+    at the end of its own call: its frame's targets (shadow map, G-buffer) stay readable until
+    the next call, as callers of render(job) read them, and however many calls come, one
+    renderer's GL objects at most are alive."""
+    global _OWN
+    release_own_renderer()
+    _OWN = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=cache)
+    return _OWN
+
+
+def release_own_renderer() -> None:
+    global _OWN
+    if _OWN is not None:
+        _OWN, last = None, _OWN
+        last.release()
+
+
 def render(job: Job, gpu=None, renderer: Renderer | None = None) -> Result:
+    """One frame of the job; on `renderer` where given (which the caller releases), else on a
+    renderer of this module's own (see own_renderer)."""
     gpu = gpu or shared_gpu()
-    r = renderer or Renderer(gpu, job.scene, job.step, job.knobs, job.size)
+    r = renderer or own_renderer(gpu, job)
     frame = r.render(job.time)
     outputs = frame.read()
     for name, arr in outputs.items():
@@ -106,10 +146,10 @@ def render_frames(job: Job, count: int, gpu=None, cache: bool = True) -> list[Re
     """`count` consecutive frames from job.time, FRAME_STEP apart, on one renderer (so that
     unchanged shadow passes are reused from one frame to the next)."""
     gpu = gpu or shared_gpu()
-    r = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=cache)
+    r = own_renderer(gpu, job, cache)
     out = []
     for i in range(count):
-        frame_job = Job(job.step, job.scene, job.knobs, job.size, job.time + i * FRAME_STEP, job.preset)
+        frame_job = replace(job, time=job.time + i * FRAME_STEP)
         out.append(render(frame_job, gpu, r))
     return out
 

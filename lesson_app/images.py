@@ -60,7 +60,9 @@ def save_png(path: Path, rgb8: np.ndarray) -> None:
     _atomic(path, lambda tmp: Image.fromarray(rgb8).save(tmp, format="PNG"))
 
 
-def save_exr(path: Path, outputs: dict[str, np.ndarray]) -> None:
+def save_exr(path: Path, outputs: dict[str, np.ndarray], attributes: dict[str, str] | None = None) -> None:
+    """The outputs' channels; `attributes` are extra string attributes of the header (a
+    reference's record of how it was made)."""
     channels = {
         "R": outputs["rgb"][..., 0], "G": outputs["rgb"][..., 1], "B": outputs["rgb"][..., 2],
         "V": outputs["V"], "A": outputs["A"],
@@ -69,12 +71,19 @@ def save_exr(path: Path, outputs: dict[str, np.ndarray]) -> None:
     if "E" in outputs:
         channels["E"] = outputs["E"]
     channels = {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in channels.items()}
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
+              **{name: str(value) for name, value in (attributes or {}).items()}}
     _atomic(path, lambda tmp: OpenEXR.File(header, channels).write(tmp))
 
 
 def read_exr_channels(path: Path) -> dict[str, np.ndarray]:
     """All channels of an EXR's first part, as float32 arrays."""
+    return read_exr(path)[0]
+
+
+def read_exr(path: Path) -> tuple[dict[str, np.ndarray], dict]:
+    """(channels, header) of an EXR's first part: float32 arrays by channel name, and the
+    header's attributes by name (extra string attributes as str)."""
     path = Path(path)
     if not path.is_file():
         raise LessonError(f"{display_path(path)}: file not found")
@@ -86,7 +95,8 @@ def read_exr_channels(path: Path) -> dict[str, np.ndarray]:
             raise LessonError(f"{display_path(path)}: not a readable EXR ({e})") from None
     if parts == 0:  # OpenEXR 3.5 does not raise on a truncated file; it returns no parts
         raise LessonError(f"{display_path(path)}: not a readable EXR (truncated or corrupt)")
-    return {name: np.asarray(ch.pixels, dtype=np.float32) for name, ch in f.channels().items()}
+    channels = {name: np.asarray(ch.pixels, dtype=np.float32) for name, ch in f.channels().items()}
+    return channels, dict(f.header())
 
 
 class _quiet_stderr:

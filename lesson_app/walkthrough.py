@@ -76,21 +76,42 @@ def _csm_pictures(folder, scene, size, time, md, tiles) -> list[Path]:
            "the same scene, camera and kernel.", ""]
     csm = get_step("csm")
     the_scene = load_scene(scene)
-    strip, renderer = [], None
+    strip = []
     small = (size[0] // 2, size[1] // 2)
-    for M in (1, 2, 4, 8, 16):
-        knobs = csm.knob_values(None, [f"M={M}", "alpha=0", "scale=1", "debug_view=visibility"])
-        job = headless.Job(csm, the_scene, knobs, small, time)
-        renderer = renderer or Renderer(headless.shared_gpu(), the_scene, csm, knobs, small)
-        renderer.set_step(csm, knobs)
-        strip.append(label(headless.render(job, renderer=renderer).srgb8(), f"M = {M}"))
-    renderer.release()
+    renderer = Renderer(headless.shared_gpu(), the_scene, csm, None, small)
+    try:
+        for M in (1, 2, 4, 8, 16):
+            knobs = csm.knob_values(None, [f"M={M}", "alpha=0", "scale=1", "debug_view=visibility"])
+            job = headless.Job(csm, the_scene, knobs, small, time)
+            renderer.set_step(csm, knobs)
+            strip.append(label(headless.render(job, renderer=renderer).srgb8(), f"M = {M}"))
+    finally:
+        renderer.release()
     picture = np.concatenate(strip, axis=1)
     images.save_png(folder / "csm_ringing_M.png", picture)
     md += ["## CSM: ringing against M", "", "![csm_ringing_M.png](csm_ringing_M.png)", "",
            "V in grey for M = 1, 2, 4, 8, 16 terms, no damping (alpha = 0), no scale: the "
            "truncated series rings in bands around shadow edges, and the bands narrow as M grows.", ""]
     return [folder / "compare_pcf_csm.png", folder / "csm_ringing_M.png"]
+
+
+def render_step(gpu, scene, step, size, time: float) -> list:
+    """(job, result) for the step's default knobs, then for each of its presets: one renderer
+    for them all (released at the end), a warm-up frame before each timed one."""
+    out, renderer = [], None
+    try:
+        for preset in (None, *step.presets):
+            job = headless.Job(step, scene, step.knob_values(preset), size, time, preset)
+            if renderer is None:
+                renderer = Renderer(gpu, scene, step, job.knobs, size)
+            else:
+                renderer.set_step(step, job.knobs)
+            headless.render(job, gpu, renderer)  # warm-up: first use compiles and allocates
+            out.append((job, headless.render(job, gpu, renderer)))
+    finally:
+        if renderer is not None:
+            renderer.release()
+    return out
 
 
 def run(out: str, scene: str = "default", size: str = "640x360", time: float = 0.7,
@@ -109,21 +130,20 @@ def run(out: str, scene: str = "default", size: str = "640x360", time: float = 0
     except OSError as e:
         raise LessonError(f"{display_path(folder)}: cannot create the folder ({e.strerror})") from None
     images.check_writable(folder / "index.md")
-    gpu = headless.shared_gpu(no_compute)
+    with headless.no_compute(no_compute) as gpu:  # every picture, the compare picture's too
+        written = _write_pictures(folder, scene, the_scene, size_wh, time, gpu)
+    print(f"wrote {len(written)} files to {display_path(folder)}")
+    return written
+
+
+def _write_pictures(folder, scene, the_scene, size_wh, time, gpu) -> list[Path]:
     written, tiles = [], []
     md = [f"# Walkthrough", "", f"Scene `{scene}`, {size_wh[0]}x{size_wh[1]}, t = {time} s; "
           f"renderer: {gpu.renderer}; times by `{gpu.timer.clock}`.", ""]
     for step in all_steps():
         md += [f"## {step.number}. {step.title} (`{step.id}`, slide {step.slide})", "", step.notice, ""]
-        renderer = None
-        for preset in (None, *step.presets):
-            job = headless.Job(step, the_scene, step.knob_values(preset), size_wh, time, preset)
-            if renderer is None:
-                renderer = Renderer(gpu, the_scene, step, job.knobs, size_wh)
-            else:
-                renderer.set_step(step, job.knobs)
-            headless.render(job, gpu, renderer)  # warm-up: first use compiles and allocates
-            result = headless.render(job, gpu, renderer)
+        for job, result in render_step(gpu, the_scene, step, size_wh, time):
+            preset = job.preset
             name = step.tag + (f"-{preset}" if preset else "") + ".png"
             images.save_png(folder / name, result.srgb8())
             written.append(folder / name)
@@ -135,12 +155,10 @@ def run(out: str, scene: str = "default", size: str = "640x360", time: float = 0
                    "| pass | ms |", "|---|---:|"]
             md += [f"| {p} | {ms:.2f} |" for p, ms in result.ms.items()]
             md += [f"| total | {result.total_ms:.2f} |", ""]
-        renderer.release()
     ids = {s.id for s in all_steps()}
     if {"pcf", "csm"} <= ids:
         written += _csm_pictures(folder, scene, size_wh, time, md, tiles)
     images.save_png(folder / "contact_sheet.png", contact_sheet(tiles))
     (folder / "index.md").write_text("\n".join(md) + "\n", encoding="utf-8")
     written += [folder / "contact_sheet.png", folder / "index.md"]
-    print(f"wrote {len(written)} files to {display_path(folder)}")
     return written

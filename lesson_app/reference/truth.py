@@ -1,5 +1,6 @@
 """`lesson-app reference`: the ray-cast ground truth of a step's frame, and the comparison of a
-render against it (`render --against-reference`)."""
+render against it (`render --against-reference`); the reference's record of how it was made is
+in record.py."""
 
 from __future__ import annotations
 
@@ -9,8 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from lesson_app.errors import LessonError
-from lesson_app.images import read_exr_channels
+from lesson_app.images import read_exr
 from lesson_app.lights.envmap import face_directions
+from lesson_app.reference.record import PREFIX
 from lesson_app.reference.raycast import _occluded, occluders, visibility
 from lesson_app.renderer import Renderer
 from lesson_app.resources import display_path
@@ -145,11 +147,13 @@ def reference(job, gpu, samples: int = 64, progress: bool = False) -> dict:
 
 
 def load_reference(path) -> dict:
-    ch = read_exr_channels(Path(path))
+    ch, header = read_exr(Path(path))
     missing = [c for c in ("V", "A", "E", "R", "G", "B") if c not in ch]
     if missing:
         raise LessonError(f"{display_path(Path(path))}: not a reference EXR (no channel {', '.join(missing)})")
-    return {"V": ch["V"], "A": ch["A"], "E": ch["E"], "rgb": np.stack([ch["R"], ch["G"], ch["B"]], -1)}
+    made = {k: str(v) for k, v in header.items() if k.startswith(PREFIX)}
+    return {"V": ch["V"], "A": ch["A"], "E": ch["E"], "rgb": np.stack([ch["R"], ch["G"], ch["B"]], -1),
+            "made_with": made}
 
 
 def errors(outputs: dict, ref: dict, key: str = "V") -> dict:
