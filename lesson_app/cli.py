@@ -52,6 +52,7 @@ def _common(p: argparse.ArgumentParser) -> None:
 # Subcommands that live in their own modules: each module has HELP, add_arguments(parser) and
 # run(args), and keeps heavy imports inside run() so that parsing stays fast.
 COMMAND_MODULES = {
+    "accuracy": "lesson_app.accuracy.command",
     "bench": "lesson_app.bench.command",
     "figures": "lesson_app.figures.command",
     "split-env": "lesson_app.lights.split_command",

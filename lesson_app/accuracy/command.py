@@ -1,0 +1,118 @@
+"""`lesson-app accuracy --out DIR [--size WxH] [--samples N] [--scenes a,b] [--steps ...]
+[--quick] [--write-bounds FILE]`: every hard scene x every shadow step against the ray-cast
+truth, in DIR: table.md, results.json and one picture per case (step | truth | signed error).
+The input (folder, scenes, steps, maps) is checked before the first frame."""
+
+from __future__ import annotations
+
+HELP = "every step's shadows against the ray-cast truth on the hard scenes: table.md, results.json, pictures"
+
+QUICK = ((96, 72), 32)  # size and rays per pixel for CI: all scenes in about a minute on 2 cores
+FULL = ((192, 144), 128)
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--out", required=True, help="folder for table.md, results.json and the pictures")
+    parser.add_argument("--size", help=f"WIDTHxHEIGHT (default {FULL[0][0]}x{FULL[0][1]}, "
+                                       f"--quick {QUICK[0][0]}x{QUICK[0][1]})")
+    parser.add_argument("--samples", type=int,
+                        help=f"truth rays per pixel and light (default {FULL[1]}, --quick {QUICK[1]})")
+    parser.add_argument("--scenes", help="comma-separated scenes (built-in names or .toml files; "
+                                         "default: every hard scene)")
+    parser.add_argument("--steps", help="comma-separated steps (ids or numbers; default 1,2,3,4,6)")
+    parser.add_argument("--time", type=float, default=0.0, help="animation time in seconds")
+    parser.add_argument("--env", help="environment map of the environment steps on every scene "
+                                      "(default: the scene's own, else studio)")
+    parser.add_argument("--quick", action="store_true",
+                        help="CI size: a small frame and few rays; a regression check, not a measurement")
+    parser.add_argument("--write-bounds", metavar="FILE",
+                        help="also write this run's figures plus a margin as the bounds the tests "
+                             "hold (tests/accuracy_bounds.json)")
+
+
+def _list(text: str | None, default) -> list[str]:
+    if text is None:
+        return list(default)
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    if not items:
+        from lesson_app.errors import LessonError
+
+        raise LessonError(f"expected a comma-separated list, got {text!r}")
+    return items
+
+
+def run(args) -> dict:
+    """Measure every case and write the files; returns what results.json holds, for the tests."""
+    import time
+    from pathlib import Path
+
+
+    from lesson_app import headless, images
+    from lesson_app.accuracy import cases as case_table
+    from lesson_app.accuracy import measure, metrics, pictures, report
+    from lesson_app.bench.command import check_folder
+    from lesson_app.bench.report import machine, write_files
+    from lesson_app.errors import LessonError
+    from lesson_app.steps import get_step
+
+    started = time.perf_counter()
+    folder = check_folder(args.out)
+    size, samples = QUICK if args.quick else FULL
+    if args.size:
+        size = headless.parse_size(args.size)
+    if args.samples is not None:
+        samples = args.samples
+    if not 1 <= samples <= 65536:
+        raise LessonError(f"--samples {samples}: must be in [1, 65536]")
+    if args.write_bounds:
+        images.check_writable(Path(args.write_bounds))
+    config = measure.Config(size, samples, float(args.time), args.env)
+    scene_names = _list(args.scenes, [s.name for s in case_table.HARD_SCENES])
+    step_ids = list(dict.fromkeys(get_step(s).id for s in _list(args.steps, case_table.STEPS)))
+    scenes = measure.load_scenes(scene_names)
+    jobs = {(name, step): measure.make_job(scenes[name], step, config)
+            for name in scene_names for step in step_ids}  # every map read and checked now
+
+    gpu = headless.shared_gpu()
+    about = machine(gpu)
+    truths = measure.Truths(gpu, samples)
+    folder.mkdir(parents=True, exist_ok=True)
+    results = []
+    for (name, step_id), job in jobs.items():
+        info = case_table.scene_info(name)
+        t0 = time.perf_counter()
+        v = headless.render(job, gpu).outputs["V"]
+        render_s = time.perf_counter() - t0
+        truth, truth_s = truths.get(name, job)
+        figures = metrics.case_metrics(v, truth["V"], truth["A"], truth["E"])
+        targets = case_table.targets(info, step_id)
+        picture = f"{Path(name).stem}-{job.step.tag}.png"
+        case = {"scene": name, "kind": info.kind, "gap": info.gap, "step": step_id,
+                "step_number": job.step.number, "figures": figures,
+                "targets": [{"figure": t.figure, "bound": t.bound, "at_most": t.at_most, "text": str(t),
+                             "holds": t.holds(figures[t.figure])} for t in targets],
+                "verdict": case_table.verdict(targets, figures), "picture": picture,
+                "render_s": render_s, "truth_s": truth_s}
+        mask = (truth["A"] > 0) & (truth["E"] > 0)
+        error = metrics.signed_error(v, truth["V"], truth["A"], truth["E"])
+        title = (f"{name}, step {job.step.number} {step_id}: leak {report.percent(figures['leak'])}, "
+                 f"shadow RMSE {report.number(figures['shadow_rmse'])}, {case['verdict']}")
+        pictures.save_case(folder / picture, v, truth["V"], error, mask, title)
+        results.append(case)
+        print(report.summary_line(case), flush=True)
+
+    meta = {"size": list(size), "samples": samples, "time": config.time, "env": config.env,
+            "quick": bool(args.quick), "scenes": scene_names, "steps": step_ids,
+            "machine": about, "seconds": time.perf_counter() - started,
+            "thresholds": {"umbra": metrics.UMBRA, "leak_v": metrics.LEAK_V, "lit_v": metrics.LIT_V}}
+    write_files(folder, {"table.md": report.markdown(meta, results),
+                         "results.json": report.results_json(meta, results)})
+    if args.write_bounds:
+        import json
+
+        path = Path(args.write_bounds)
+        write_files(path.parent, {path.name: json.dumps(report.bounds(meta, results), indent=1) + "\n"})
+    failed = sum(c["verdict"] == "fail" for c in results)
+    print(f"{len(results)} cases, {failed} below target, {meta['seconds']:.0f} s; "
+          f"{folder / 'table.md'}")
+    return {**meta, "cases": results}

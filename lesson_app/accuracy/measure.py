@@ -1,0 +1,76 @@
+"""Rendering a case and its truth. The truth depends on the light a step approximates, not on
+the step: steps 1 to 3 all approximate the point at the rect light's centre, step 4 the rect
+light at its `light_size`, the environment steps the map. So it is ray cast once per (scene,
+light model, size, time, samples) in a run, and shared by the steps that approximate it."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from lesson_app import headless
+from lesson_app.reference.truth import reference
+from lesson_app.scene.format import Scene, load_scene, with_environment
+from lesson_app.steps import get_step
+
+DEFAULT_ENV = "studio"  # the environment steps' map on a scene that has none
+
+
+@dataclass(frozen=True)
+class Config:
+    size: tuple[int, int]
+    samples: int
+    time: float = 0.0
+    env: str | None = None  # overrides every scene's map; None: the scene's own, else DEFAULT_ENV
+
+
+def _has_environment(scene: Scene) -> bool:
+    return any(light.type == "environment" for light in scene.lights)
+
+
+def make_job(scene: Scene, step_id: str, config: Config) -> headless.Job:
+    """The step with its defaults on the scene; the environment steps get the scene's own map
+    (or --env, or the default map), checked now."""
+    step = get_step(step_id)
+    if "split" in step.passes:
+        if config.env is not None:
+            scene = with_environment(scene, config.env)
+        elif not _has_environment(scene):
+            scene = with_environment(scene, DEFAULT_ENV)
+        headless.check_environment(scene)
+    return headless.Job(step, scene, step.knob_values(), config.size, config.time)
+
+
+def light_model(job: headless.Job) -> tuple:
+    """What the truth of this step's frame depends on besides the scene and the frame: see
+    reference_light() in reference/truth.py."""
+    if "split" in job.step.passes:
+        env = [(l.map, l.sanitize, l.intensity, tuple(l.color)) for l in job.scene.lights
+               if l.type == "environment"]
+        return ("environment", *env)
+    if "light_size" in job.knobs.values:
+        return ("area", float(job.knobs["light_size"]))
+    return ("point",)
+
+
+class Truths:
+    """The run's cache of ray-cast truths."""
+
+    def __init__(self, gpu, samples: int):
+        self.gpu, self.samples = gpu, samples
+        self._cache: dict = {}
+
+    def get(self, scene_name: str, job: headless.Job) -> tuple[dict, float | None]:
+        """(truth outputs, seconds spent, None when it came from the cache)."""
+        key = (scene_name, light_model(job), job.size, job.time, self.samples)
+        if key in self._cache:
+            return self._cache[key], None
+        start = time.perf_counter()
+        out = reference(job, self.gpu, self.samples)
+        self._cache[key] = {k: out[k] for k in ("V", "A", "E")}
+        return self._cache[key], time.perf_counter() - start
+
+
+def load_scenes(names: list[str]) -> dict[str, Scene]:
+    """Every scene read and checked before the first frame: bad input costs no rendering."""
+    return {name: load_scene(name) for name in names}

@@ -1,0 +1,147 @@
+"""The run's files: table.md (a grid of verdicts, then every figure of every case with its
+targets), results.json (every figure, the machine and its GL renderer, sizes, samples, date),
+and the bounds file the tests hold each figure to."""
+
+from __future__ import annotations
+
+import json
+
+from lesson_app.accuracy.metrics import FIGURES, LOWER_IS_BETTER
+
+# A bound is today's figure plus a margin: an absolute part (another driver rounds differently),
+# a relative part, and three pixels' worth of the figure's region (a small umbra's leak moves
+# in steps of 1 / its pixel count).
+MARGIN_ABS, MARGIN_REL, MARGIN_PIXELS = 0.02, 0.10, 3
+REGION = {"leak": "umbra_pixels", "shadow_rmse": "shadow_pixels", "lit_rmse": "pixels",
+          "mean_v_lit": "lit_pixels"}
+REGENERATE = "lesson-app accuracy --quick --out out/accuracy --write-bounds tests/accuracy_bounds.json"
+
+
+def case_key(case: dict) -> str:
+    return f"{case['scene']}/{case['step']}"
+
+
+def percent(v) -> str:
+    return "–" if v is None else f"{100 * v:.1f} %"
+
+
+def number(v) -> str:
+    return "–" if v is None else f"{v:.3f}"
+
+
+def summary_line(case: dict) -> str:
+    f = case["figures"]
+    truth = "cached" if case["truth_s"] is None else f"{case['truth_s']:.1f} s"
+    return (f"{case['scene']:<11} {case['step_number']} {case['step']:<12} "
+            f"leak {percent(f['leak']):>7} of {f['umbra_pixels']:>5} px  "
+            f"shadow RMSE {number(f['shadow_rmse'])}  lit RMSE {number(f['lit_rmse'])}  "
+            f"mean V lit {number(f['mean_v_lit'])}  {case['verdict']:<6} "
+            f"(render {case['render_s']:.1f} s, truth {truth})")
+
+
+def markdown(meta: dict, cases: list[dict]) -> str:
+    steps = list(dict.fromkeys((c["step_number"], c["step"]) for c in cases))
+    scenes = list(dict.fromkeys((c["scene"], c["kind"]) for c in cases))
+    by = {(c["scene"], c["step"]): c for c in cases}
+    w, h = meta["size"]
+    lines = [
+        "# Accuracy on the hard scenes",
+        "",
+        f"Every step's V against the ray-cast truth (Embree, {meta['samples']} rays per pixel and "
+        f"light), {w} x {h} pixels, t = {meta['time']:g} s, each step at its defaults; "
+        f"{meta['machine']['renderer']}, {meta['machine']['date']}. Figures over the pixels that "
+        "receive light (seen, unshadowed irradiance > 0). **leak**: share of the true umbra "
+        "(truth V < 0.1) where the step shows V > 0.3; **shadow RMSE**: over pixels where either "
+        "V is below 0.99; **lit RMSE**: over all of them; **mean V lit**: the step's mean V where "
+        "the truth is above 0.99. Steps 1 to 3 are measured against the point at the rect light's "
+        "centre (their shadow maps are taken there), step 4 against the rect light, step 6 against "
+        "the environment map.",
+        "",
+        "Each cell: leak / shadow RMSE, and the verdict against the case's targets "
+        "(report: no target).",
+        "",
+        "| scene | hard case | " + " | ".join(f"{n} {s}" for n, s in steps) + " |",
+        "|---|---|" + "---|" * len(steps),
+    ]
+    for scene, kind in scenes:
+        cells = []
+        for _, step in steps:
+            c = by.get((scene, step))
+            if c is None:
+                cells.append("")
+                continue
+            f = c["figures"]
+            mark = {"pass": "pass", "fail": "**FAIL**", "report": "report"}[c["verdict"]]
+            cells.append(f"{percent(f['leak'])} / {number(f['shadow_rmse'])} {mark}")
+        lines.append(f"| {scene} | {kind} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "## Every figure",
+        "",
+        "| scene | step | leak | umbra px | shadow RMSE | shadow px | lit RMSE | px | mean V lit "
+        "| lit px | target | verdict | picture |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|",
+    ]
+    for c in cases:
+        f = c["figures"]
+        target = "; ".join(t["text"] for t in c["targets"]) or "report only"
+        failed = [t["text"] for t in c["targets"] if t["holds"] is False]
+        verdict = "**FAIL** (" + "; ".join(failed) + ")" if failed else c["verdict"]
+        lines.append(
+            f"| {c['scene']} | {c['step_number']} {c['step']} | {percent(f['leak'])} | {f['umbra_pixels']} "
+            f"| {number(f['shadow_rmse'])} | {f['shadow_pixels']} | {number(f['lit_rmse'])} | {f['pixels']} "
+            f"| {number(f['mean_v_lit'])} | {f['lit_pixels']} | {target} | {verdict} "
+            f"| [png]({c['picture']}) |")
+    counts = {v: sum(c["verdict"] == v for c in cases) for v in ("pass", "fail", "report")}
+    lines += ["", f"{counts['pass']} pass, {counts['fail']} fail, {counts['report']} report only; "
+              f"{meta['seconds']:.0f} s in all.", ""]
+    return "\n".join(lines)
+
+
+def results_json(meta: dict, cases: list[dict]) -> str:
+    return json.dumps({**meta, "cases": cases}, indent=1) + "\n"
+
+
+def bounds(meta: dict, cases: list[dict]) -> dict:
+    """Each case's figures turned into the bounds a later run must stay within."""
+    out = {}
+    for c in cases:
+        f = c["figures"]
+        entry = {}
+        for name in FIGURES:
+            value = f[name]
+            if value is None:
+                continue
+            n = max(f[REGION[name]], 1)
+            if LOWER_IS_BETTER[name]:
+                margin = MARGIN_ABS + MARGIN_REL * value + MARGIN_PIXELS / n
+                entry[f"{name}_max"] = round(min(value + margin, 1.0), 4)
+            else:
+                margin = MARGIN_ABS + MARGIN_REL * (1.0 - value) + MARGIN_PIXELS / n
+                entry[f"{name}_min"] = round(max(value - margin, 0.0), 4)
+        out[case_key(c)] = entry
+    return {"about": f"Upper (_max) and lower (_min) bounds on each case's figures, today's plus "
+                     f"a margin ({MARGIN_ABS} + {MARGIN_REL:g} x the figure + {MARGIN_PIXELS} "
+                     f"pixels of its region). Regenerate: {REGENERATE}",
+            "size": list(meta["size"]), "samples": meta["samples"], "time": meta["time"],
+            "renderer": meta["machine"]["renderer"], "cases": out}
+
+
+def check_bounds(cases: list[dict], held: dict) -> list[str]:
+    """Every way the run breaks a bound, one line each (empty: none)."""
+    problems = []
+    by_key = {case_key(c): c for c in cases}
+    for key, entry in held["cases"].items():
+        case = by_key.get(key)
+        if case is None:
+            problems.append(f"{key}: in the bounds, not measured")
+            continue
+        for bound_name, bound in entry.items():
+            name, side = bound_name.rsplit("_", 1)
+            value = case["figures"][name]
+            if value is None:
+                problems.append(f"{key}: {name} has no region any more (bound {bound})")
+            elif (side == "max" and value > bound) or (side == "min" and value < bound):
+                problems.append(f"{key}: {name} = {value:.4f}, bound {side} {bound}")
+    return problems
+
