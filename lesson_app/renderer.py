@@ -16,6 +16,7 @@ from lesson_app.knobs import KnobValues
 from lesson_app.graph import SHADOW_KINDS, FrameGraph, casters_in_frustum
 from lesson_app.lights import frustum
 from lesson_app.lights.environment import EnvironmentCache
+from lesson_app.lights.volumes import scene_boxes
 from lesson_app.passes.base import Frame, Pass
 from lesson_app.passes.basis import BasisPass
 from lesson_app.passes.filters import FilterPass
@@ -48,6 +49,7 @@ class Renderer:
         self.scene = scene
         self.size = tuple(size)
         self.bounds = scene.bounds()
+        self.boxes = scene_boxes(scene)  # what the light frusta are fitted to
         self.set_step(step, knobs)
 
     # -- configuration --------------------------------------------------------------------------
@@ -217,7 +219,7 @@ class Renderer:
         frame = Frame(t=float(t), size=self.size, instances=self.scene.instances(float(t)),
                       frusta={}, camera=self.camera())
         lights = self.frame_lights(frame)
-        frame.frusta = {l.name: frustum.fit(l, self.bounds) for l in lights}
+        frame.frusta = {l.name: frustum.fit(l, self.boxes, frame.camera["view_proj"]) for l in lights}
         frame.lights = lights
         frame.caster_sets = {l.name: casters_in_frustum(frame.instances, frame.frusta[l.name])
                              for l in lights if l.casts_shadows}

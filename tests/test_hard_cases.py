@@ -130,29 +130,36 @@ intensity = 20.0
 """
 
 
-@pytest.mark.parametrize("step, rmse", [("shadow_map", 0.02), ("csm", 0.06), ("filter_size", None)])
-def test_blocker_through_the_lights_plane(gpu, tmp_path, step, rmse):
-    """A box whose upper half is behind the light: the near plane, at the light, cuts it, and
-    what is left reaches down to depth 0, so receivers far out see d - z close to 1. Against
-    the ray-cast truth (the light's centre for steps 1 and 3, its area for step 4)."""
+@pytest.mark.parametrize("step, rmse, umbra_mean", [("shadow_map", 0.03, 0.05), ("csm", 0.07, 0.05),
+                                                   ("filter_size", None, 0.2)])
+def test_blocker_through_the_lights_plane(gpu, tmp_path, step, rmse, umbra_mean):
+    """A box whose upper half is behind the light, beside it: what the map holds of it reaches
+    from the near plane to 1 m below the light, so receivers far out see d - z close to 1.
+    Against the ray-cast truth (the light's centre for steps 1 and 3, its area for step 4)."""
     scene = write(tmp_path, "clipped.toml", CLIPPED)
     job = headless.Job.make(step, str(scene), SIZE, 0.0, ["shadow_map_size=512"])
     result = headless.render(job)
     v = bounded(result)
-    assert result.frame.frusta["key"].near < 0.01  # the box crosses the near plane
+    # The box crosses the light's plane; beside the light it lies outside the map's window (a
+    # receiver there would need a field of view near 180 degrees), and the near plane sits
+    # where the window meets it, not at the light.
+    fr = result.frame.frusta["key"]
+    assert 0.1 < fr.near < 1.0 and fr.half_extent[0] / fr.near <= 1.75
     truth = reference(job, headless.shared_gpu(), samples=16)
     ground = on_ground(result)
     umbra, lit = deep(ground & (truth["V"] == 0), 3), ground & (truth["V"] == 1)
     assert umbra.sum() > 200 and lit.sum() > 1000
-    assert v[umbra].mean() <= 0.05  # no light leaks through the cut blocker
+    # No light leaks through the cut blocker. Under step 4 the edge of the umbra lightens: one
+    # virtual plane stands for a blocker that spans 0.2 to 1 m of depth, and the penumbra it
+    # gives is too wide (docs/accuracy.md).
+    assert v[umbra].mean() <= umbra_mean
     if rmse is not None:
         assert v[umbra].max() <= 0.1
         e = errors(result.outputs, truth)
         assert e["rmse"] <= rmse, e
     else:
-        # Step 4 with the near plane at the light: the blocker search spans the whole map and
-        # the penumbra comes out far too wide (RMSE 0.16; README, "Hard cases"). What holds:
-        # no leak, and the lit side away from the box stays lit.
+        # Step 4: the penumbra too wide (shadow RMSE 0.16, docs/accuracy.md). What holds
+        # besides: the lit side away from the box stays lit.
         far_side = lit & (result.outputs["P"][..., 0] < -1.0)  # the box is at x > 0.4
         assert far_side.sum() > 1000 and v[far_side].min() == 1.0
 

@@ -45,10 +45,15 @@ def test_depths_are_linear_and_normalised(gpu):
     result, job = _render("shadow_map", [])
     z = read_texture(result.frame.targets["shadow_map"])
     fr = result.frame.frusta["key"]
-    # numpy: the normalised linear depth of every caster vertex at this pose.
+    # numpy: the normalised linear depth of every caster vertex at this pose that the map's
+    # window holds, in front of the farthest receiver.
     verts = np.vstack([tf.apply(m.vertices, w) for o, m, w in job.scene.instances(job.time) if o.casts_shadows])
+    uv = fr.uv(verts)
     d = fr.depth(verts)
-    assert d.min() >= 0.0 and d.max() <= 1.0, "the frustum holds every caster"
+    held = (uv >= 0).all(1) & (uv <= 1).all(1) & (d <= 1.0)
+    assert held.mean() > 0.5
+    d = d[held]
+    assert d.min() >= 0.0, "the near plane cuts no caster inside the window"
     covered = z < 1.0
     # The map's extreme depths are the casters' extreme depths, up to a texel's worth of slope.
     assert abs(z[covered].min() - d.min()) < 0.01

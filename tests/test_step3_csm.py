@@ -95,7 +95,7 @@ def csm_oracle(result, job):
     r = k // 2
     seen, texel, d, zmap, uv = light_samples(result.frame, "key", job.knobs["slope_bias"],
                                              job.knobs["depth_bias"], r)
-    d = np.clip(d - job.knobs["offset"] / job.knobs["M"], 0.0, 1.0)
+    d = fourier.offset_receiver(d, job.knobs["offset"], job.knobs["M"])
     n = zmap.shape[0]
     acc = np.zeros(len(d))
     for dy in range(-r, r + 1):

@@ -49,41 +49,67 @@ def _box_weights(lo, hi, n):
     return np.clip(np.minimum(hi[:, None], i + 1) - np.maximum(lo[:, None], i), 0, None)
 
 
+BLOCKER_ALPHA = 0.5  # as glsl/04_filter_size/visibility.frag: the blocker series' damping
+
+
+def _estimate(d, z, w, Mb):
+    """[w * f_bar] and z_avg of the blocker expansion for one pixel, as the shader has them."""
+    series = fourier.fourier_step(d, z, Mb, BLOCKER_ALPHA)
+    f, fz = (w * series).sum(), (w * z * series).sum()
+    empty = max(fourier.empty_kernel(d, Mb, BLOCKER_ALPHA), 0.5)
+    L = 1 - f / empty
+    return L, np.clip(((w * z).sum() - fz / empty) / L, 0, d) if L != 0 else 0.0
+
+
 def test_blocker_depth_against_numpy(gpu, sets=()):
     result, job = render("contact", ["shadow_map_size=256", *sets])
     k = job.knobs
     M, Mb = k["M"], min(k["blocker_M"], k["M"])
-    seen, texel, d, zmap, uv = light_samples(result.frame, "key", k["slope_bias"], k["depth_bias"], 1.0)
-    d = np.clip(d - k["offset"] / M, 0, 1)
+    seen, texel, d1, zmap, uv = light_samples(result.frame, "key", k["slope_bias"], k["depth_bias"], 1.0)
     debug = result.frame.read_target("light_debug")[::-1][seen]  # GL order, like the oracle
-    z_gpu, L_gpu, r = debug[:, 0], debug[:, 1], debug[:, 2]
+    z_gpu, L_gpu, rx = debug[:, 0], debug[:, 1], debug[:, 2]
+    # The search box's half height: its width's, in texels of the window's height (the window
+    # may be cut narrower one way at the widest field of view), for this square light.
+    fr, n = result.frame.frusta["key"], zmap.shape[0]
+    r = np.stack([rx, np.minimum(rx * fr.half_extent[0] / fr.half_extent[1], n)], axis=1)
+    # The search's two receiver depths: past the slope of the whole region (the receiver's own
+    # plane excluded), then, where that finds nothing, past one texel's.
+    d_plane = light_samples(result.frame, "key", k["slope_bias"], k["depth_bias"], r.max(1))[2]
+    d_plane, d1 = (fourier.offset_receiver(x, k["offset"], M) for x in (d_plane, d1))
     has = L_gpu >= 0.02  # where the step found blockers and computed z_avg
     assert has.sum() > 500
-    n = zmap.shape[0]
     idx = np.flatnonzero(has)[::3]
     u = uv[idx] * n
-    lo, hi = np.clip(u - r[idx, None] - 0.5, 0, n), np.clip(u + r[idx, None] + 0.5, 0, n)
+    # Near the map's edge the box shrinks about its centre (the shader's inside_radius).
+    c = np.clip(uv[idx], 0, 1) * n
+    rr = np.maximum(np.minimum(r[idx], np.minimum(c, n - c) - 0.5), 0)
+    lo, hi = np.clip(u - rr - 0.5, 0, n), np.clip(u + rr + 0.5, 0, n)
     wx, wy = _box_weights(lo[:, 0], hi[:, 0], n), _box_weights(lo[:, 1], hi[:, 1], n)
-    z_np, z_true, L_np = [], [], []
+    z_np, z_true, L_np, first = [], [], [], []
     for j, pix in enumerate(idx):
         xs, ys = np.flatnonzero(wx[j]), np.flatnonzero(wy[j])
         w = np.outer(wy[j, ys], wx[j, xs])
         w /= w.sum()
         z = zmap[np.ix_(ys, xs)]
-        series = fourier.fourier_step(d[pix], z, Mb, 0.0)  # the blocker series is not damped
-        f, fz = (w * series).sum(), (w * z * series).sum()
-        empty = fourier.empty_kernel(d[pix], Mb, 0.0)
-        L = 1 - f / empty
+        d = d_plane[pix]
+        L, z_avg = _estimate(d, z, w, Mb)
+        first.append(L >= 0.02)
+        if L < 0.02:
+            d = d1[pix]
+            L, z_avg = _estimate(d, z, w, Mb)
         L_np.append(L)
-        z_np.append(np.clip(((w * z).sum() - fz / empty) / L, 0, d[pix]))
-        blocker = z < d[pix]  # the true, binary blocker indicator
+        z_np.append(z_avg)
+        blocker = z < d  # the true, binary blocker indicator
         z_true.append((w * z * blocker).sum() / max((w * blocker).sum(), 1e-12))
     z_np, z_true, L_np = map(np.array, (z_np, z_true, L_np))
+    assert 0 < np.mean(first) < 1  # both searches are exercised on this frame
     # The implementation: the GPU's z_avg is numpy's evaluation of the same expansion.
     assert np.abs(L_gpu[idx] - L_np).max() <= 1e-3
     assert np.abs(z_gpu[idx] - z_np).max() <= 1e-3
-    # The approximation: close to the true blocker average where there is a real blocker.
-    real = L_np > 0.05
+    # The approximation: close to the true blocker average where there is a real blocker (at
+    # [w * f_bar] near 0.05 a few texels just in front of the receiver count as part blockers
+    # through the series' smooth step, and the binary average has none to compare with).
+    real = L_np > 0.08
     err = np.abs(z_np - z_true)[real]
     assert real.sum() > 200
     assert err.max() <= 0.03, np.percentile(err, [50, 90, 99, 100])

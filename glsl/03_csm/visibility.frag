@@ -35,7 +35,7 @@ float visibility(Surface s) {
     // that d = z falls on the lit side of it whatever M is.
     // Clamped to [0, 1]: a strongly biased receiver (grazing light) could otherwise reach
     // d - z < -1, past the series' wrap, and turn dark.
-    float d = clamp(c.d - u_offset / float(u_M), 0.0, 1.0);
+    float d = clamp(c.d - u_offset / float(u_M), CSM_RECEIVER_MIN, 1.0);
     float sum = 0.0;
     for (int layer = 0; layer < csm_layers(u_M); ++layer) {
         sum += csm_layer_sum(d, filtered_basis(layer, c.uv, p), layer, u_M, u_alpha);

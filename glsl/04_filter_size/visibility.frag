@@ -19,6 +19,7 @@ uniform int u_normalise;
 uniform int u_filter;  // 0 sat, 1 mip
 uniform float u_sharpen;  // A of Annen's thesis, eq. 5.9
 uniform float u_sharpen_falloff;  // B
+uniform int u_contact_texels;  // the exact test's reach at contacts; 0: CSM alone
 uniform usampler2DArray u_sat;
 uniform sampler2DArray u_filtered;  // mip: the basis and its mip chain
 uniform float u_sat_scale;
@@ -53,10 +54,12 @@ float series(float d, vec2 uv, vec2 r, int terms, float alpha) {
 
 // Step 2: [w * f_bar] and [w * f_bar z] over the search box, f_bar = 1 - f expanded in the same
 // basis: [w * f z] = [w * z] / 2 + sum a_k(d) [w * z B_k(z)]. Normalised as the visibility is,
-// so that a box with no caster gives exactly L = 0. Not damped: damping widens the step, which
-// counts receivers' own texels just behind d as half blockers and drags z_avg away from the
-// real blockers; the ringing it would remove largely cancels in the ratio.
-const float BLOCKER_ALPHA = 0.0;
+// so that a box with no caster gives exactly L = 0. Lightly damped: undamped, the series
+// overshoots 1 by 7 % half a step in front of d, where an offset receiver's own texels sit;
+// they count as negative blockers, and where the real ones are near the light (small z against
+// the receivers' large z) z_avg falls to 0. More damping widens the step instead, and counts
+// the receiver's own texels as part blockers.
+const float BLOCKER_ALPHA = 0.5;
 
 vec2 blockers(float d, vec2 uv, vec2 r) {
     int Mb = min(u_blocker_M, u_M);
@@ -79,7 +82,34 @@ float csm_visibility(float d, vec2 uv, vec2 r) {
 // The receiver's depth for a kernel reaching `reach` texels: the slope-scaled bias grows with
 // the reach (as in PCF), then CSM's offset, clamped to [0, 1] (see step 3).
 float receiver_depth(Surface s, float reach) {
-    return clamp(shadow_coord(s, reach).d - u_offset / float(u_M), 0.0, 1.0);
+    return clamp(shadow_coord(s, reach).d - u_offset / float(u_M), CSM_RECEIVER_MIN, 1.0);
+}
+
+// Contacts (an addition to the paper's method; contact_texels = 0 turns it off). CSM's smooth
+// step is about 1/M of the depth range wide, and the offset that keeps lit surfaces lit moves
+// the receiver half of that towards the light: a blocker closer than (offset + 1) / M to its
+// receiver is not seen, or only in part, and the contact shadow leaks. There the penumbra is
+// a few texels wide at most, and step 2's exact test over those texels is cheap and right. It
+// counts only those close blockers: the farther ones are CSM's, with their soft penumbrae.
+float contact_visibility(Surface s) {
+    int r = u_contact_texels;
+    ShadowCoord c = shadow_coord(s, float(r));
+    float band = c.d - (u_offset + 1.0) / float(u_M);  // nearer than this: CSM sees it
+    ivec2 p = shadow_texel(c.uv), last = textureSize(u_shadow_map, 0) - 1;
+    float lit = 0.0;
+    for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) {
+            float z = texelFetch(u_shadow_map, clamp(p + ivec2(dx, dy), ivec2(0), last), 0).r;
+            lit += (z < band) ? 1.0 : shadow_test(c.d, z);
+        }
+    return lit / float((2 * r + 1) * (2 * r + 1));
+}
+
+// The share of a box of half size r (texels, 2r + 1 wide) that a box cut to the map's size keeps.
+float outside_share(vec2 r) {
+    vec2 size = vec2(textureSize(u_sat, 0).xy);
+    vec2 kept = (2.0 * min(r, size) + 1.0) / (2.0 * r + 1.0);
+    return kept.x * kept.y;
 }
 
 float visibility(Surface s) {
@@ -92,22 +122,34 @@ float visibility(Surface s) {
     vec2 texel = 2.0 * u_light_half_extent / vec2(size);
     float zr = n + span * light_depth(s.position);  // the receiver's plane depth, world units
     bool ortho = (u_light_ortho == 1);
+    float v_contact = (u_contact_texels > 0) ? contact_visibility(s) : 1.0;
 
     // 1. The search region: the light's extent, seen from the receiver, on the near plane. A
     // light at infinity (directional, angular half size tan a) spans tan a (zr - n) there.
     vec2 search = ortho ? u_light_half_size * (zr - n) / texel
                         : u_light_half_size * (zr - n) / zr / texel;
+    // A region wider than the map (a light much larger than the map's near plane) is cut to
+    // it: z_avg, a ratio, does not change; the filter below accounts for the cut.
     search = min(search, vec2(size));
-    // 2. The average blocker depth. (With the bias of the whole search region's reach the
-    // receiver's own tilted surface would not count as a blocker, but real blockers near a
-    // contact would be lost too; the receiver's own texels only pull z_avg towards d, which
-    // shrinks the filter where there is little to filter.)
-    float d_search = receiver_depth(s, 1.0);
+    // 2. The average blocker depth. First of what lies in front of the receiver's own plane:
+    // the slope-scaled bias of the whole region's reach (a plane never shadows itself). With
+    // a bias of one texel a receiver tilted to the light counts its own nearer texels as
+    // blockers, and where the region is wide (a light much larger than the map's near plane)
+    // they outweigh the real ones: z_avg lands between them and the penumbra comes out narrow.
+    float d_search = receiver_depth(s, max(search.x, search.y));
     vec2 b = blockers(d_search, c.uv, search);
-    // No blockers in the search region: fully lit. Never divide by a vanishing [w * f_bar].
+    if (b.x < 0.02) {
+        // None: then of what lies in front of the receiver by more than a texel's slope (the
+        // paper's search), which a grazing light needs: there the whole region's slope spans
+        // more depth than the blockers stand in front of their receivers.
+        d_search = receiver_depth(s, 1.0);
+        b = blockers(d_search, c.uv, search);
+    }
+    // No blockers in the search region: lit, but for a contact. Never divide by a vanishing
+    // [w * f_bar].
     if (b.x < 0.02) {
         g_debug = vec4(d_search, b.x, search.x, 0.0);
-        return 1.0;
+        return v_contact;
     }
     float z_avg = clamp(b.y / b.x, 0.0, d_search);  // a blocker is in front of its receiver
     float zb = max(n + span * z_avg, n);
@@ -116,15 +158,20 @@ float visibility(Surface s) {
     // tan a (zr - zb), and the orthographic map shows it at that width.
     vec2 penumbra = ortho ? u_light_half_size * (zr - zb) / texel
                           : u_light_half_size * (zr - zb) / zb * (n / zr) / texel;
-    penumbra = min(penumbra, vec2(size));  // no wider than the map
+    // No wider than the map: outside it the frustum kept no caster, so the part of the kernel
+    // cut off is lit, and the blocked share of the whole kernel is the map's share times the
+    // blocked share of what is left (a light far larger than the map's near plane, whose
+    // small blockers near the light dim it by little).
+    float penumbra_share = outside_share(penumbra);
+    penumbra = min(penumbra, vec2(size));
     // 4. CSM with that kernel, a box of fractional size at the point's exact position.
     float d = receiver_depth(s, max(penumbra.x, penumbra.y));
-    float v = csm_visibility(d, c.uv, penumbra);
+    float v = 1.0 - (1.0 - csm_visibility(d, c.uv, penumbra)) * penumbra_share;
     // Optional contact sharpening (Annen's thesis, eq. 5.9): V^p, p = 1 + A exp(-B (d - z_avg)),
     // harder near the contact, where the blocker is close to the receiver.
     if (u_sharpen > 0.0) v = pow(v, 1.0 + u_sharpen * exp(-u_sharpen_falloff * (d - z_avg)));
     g_debug = vec4(z_avg, b.x, search.x, penumbra.x);
-    return v;
+    return min(v, v_contact);
 }
 
 #include "common/light_accumulate.glsl"

@@ -21,6 +21,10 @@ const float CSM_PI = 3.14159265358979;
 // goes to 1.0, beyond every receiver: an empty map lights every receiver, d - z in
 // [-0.9, -0.1]. The price: the step is 1 / 0.8 wider in depth.
 const float CSM_RANGE = 0.8;
+// The squeeze also leaves room below 0: a receiver at the near plane (the nearest caster's lit
+// face, since the light's frustum starts there) can still be moved towards the light by its
+// offset, down to -0.1 (0.02 once squeezed), instead of being clamped onto its own depth.
+const float CSM_RECEIVER_MIN = -0.1;
 
 float csm_receiver_depth(float d) {
     return 0.5 * (1.0 - CSM_RANGE) + CSM_RANGE * d;

@@ -51,10 +51,12 @@ float light_depth(vec3 world) {
 }
 
 // World size of one shadow-map texel at a point: constant for an orthographic (directional)
-// light, growing with depth for a perspective one.
+// light, growing with depth for a perspective one; the longer side where a window cut at the
+// widest field of view has texels longer one way.
 float texel_world(vec3 world) {
     float z = -(u_light_view * vec4(world, 1.0)).z;
-    float half_width = u_light_half_extent.x * ((u_light_ortho == 1) ? 1.0 : z / u_light_near);
+    float half_width = max(u_light_half_extent.x, u_light_half_extent.y)
+                       * ((u_light_ortho == 1) ? 1.0 : z / u_light_near);
     return 2.0 * half_width / float(textureSize(u_shadow_map, 0).x);
 }
 

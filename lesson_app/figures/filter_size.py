@@ -20,6 +20,7 @@ from matplotlib.patches import Rectangle
 from lesson_app.figures import style
 from lesson_app.figures.frames import light_texture
 from lesson_app.figures.registry import Made
+from lesson_app.reference.fourier import offset_receiver
 from lesson_app.scene import transforms as tf
 
 
@@ -35,7 +36,7 @@ def receiver_depth(P, N, light, frustum, knobs, size: int, reach: float = 1.0) -
     slope = (knobs["slope_bias"] * (1.0 + reach) * gradient * frustum.texel_world(P[None], size)[0]
              / (frustum.far - frustum.near))
     d = frustum.depth(P[None])[0] - (knobs["depth_bias"] + slope)
-    return float(np.clip(d - knobs["offset"] / knobs["M"], 0.0, 1.0))
+    return float(offset_receiver(d, knobs["offset"], knobs["M"]))
 
 
 def box_weights(centre: float, radius: float, n: int) -> np.ndarray:
@@ -219,7 +220,8 @@ def _scene_slice(ax, zmap, uv, frustum) -> None:
     near, span = frustum.near, frustum.far - frustum.near
     row = zmap[int(np.clip(uv[1] * n, 0, n - 1))]
     depth = near + span * row
-    x = (2 * (np.arange(n) + 0.5) / n - 1) * frustum.half_extent[0] * depth / near
+    # The window may sit off the axis (fitted to what the camera sees): its centre, then the texel.
+    x = (frustum.centre[0] + (2 * (np.arange(n) + 0.5) / n - 1) * frustum.half_extent[0]) * depth / near
     seen = row < 1.0
     ax.plot(depth[seen], x[seen], "s", color=style.BLACK, ms=2.5,
             label="shadow-map row: what the light sees")

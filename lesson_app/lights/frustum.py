@@ -1,4 +1,5 @@
-"""A light's shadow frustum, fitted to the scene's bounds.
+"""A light's shadow frustum, fitted to the receivers the camera sees and the casters between
+them and the light (lights/volumes.py says why not to the scene's bounding box).
 
 Depth convention (shared/LECTURE.md section 2): linear distance to the light along its axis,
 normalised to [0, 1] between the frustum's near and far planes: d = (-z_view - near)/(far - near).
@@ -14,9 +15,10 @@ import numpy as np
 from pyrr import matrix44
 
 from lesson_app.errors import LessonError
+from lesson_app.lights.volumes import Box, box_corners, clip_box, clip_planes, frustum_corners
 from lesson_app.scene import transforms as tf
 
-_MARGIN = 1.02  # a little room so the scene's silhouette does not touch the map's edge
+_MARGIN = 1.04  # room so the silhouette, and a kernel reaching past it, stays off the map's edge
 
 
 @dataclass
@@ -28,8 +30,10 @@ class LightFrustum:
     ortho: bool
     eye: np.ndarray
     axis: np.ndarray  # unit, from the light into the scene
-    # The near plane's half extent in world units (x, y): ortho -> the box, perspective -> at near.
+    # The near plane's window in world units (x, y): its half extent and its centre's offset
+    # from the axis (off-centre when the receivers lie to one side); ortho -> the box.
     half_extent: tuple[float, float]
+    centre: tuple[float, float] = (0.0, 0.0)
 
     @property
     def view_proj(self) -> np.ndarray:
@@ -52,77 +56,142 @@ class LightFrustum:
     def texel_world(self, points: np.ndarray, resolution: int) -> np.ndarray:
         """World size of one shadow-map texel at each point (as glsl/common/light_pass.glsl)."""
         z = -tf.apply(points, self.view)[:, 2]
-        half = self.half_extent[0] * (1.0 if self.ortho else z / self.near)
+        half = max(self.half_extent) * (1.0 if self.ortho else z / self.near)
         return 2.0 * half / resolution * np.ones(len(points))
 
 
-def _corners(bounds: np.ndarray) -> np.ndarray:
-    return np.array([[x, y, z] for x in bounds[:, 0] for y in bounds[:, 1] for z in bounds[:, 2]])
+_MAX_SLOPE = 1.73  # tan 60 degrees: at most a 120-degree field of view, even for a light
+# touching the geometry it lights (beyond that a perspective map has no texels left to spend)
 
 
 def _up_for(axis: np.ndarray) -> np.ndarray:
     return np.array([0.0, 0.0, 1.0]) if abs(axis[1]) > 0.95 else np.array([0.0, 1.0, 0.0])
 
 
-def _depth_range(view: np.ndarray, corners: np.ndarray, min_near: float) -> tuple[float, float]:
-    z = -tf.apply(corners, view)[:, 2]
-    near = max(z.min(), min_near)
-    far = max(z.max(), near + 1e-3)
-    # Keep the nearest and farthest points well inside: a receiver at d = 0 could not be moved
-    # towards the light by its bias (depths are clamped to [0, 1]) and would shadow itself.
-    pad = 0.03 * (far - near)
-    return max(near - pad, min_near), far + pad
+def _pad_range(near: float, far: float, min_near: float) -> tuple[float, float]:
+    """A little room before the nearest and after the farthest point (depth-map precision at
+    the ends); the near plane stays at the nearest caster, where the filter-size step's search
+    region is narrowest: CSM's receivers may be moved past 0 by their offset
+    (glsl/common/csm.glsl), so a receiver at d = 0 does not shadow itself."""
+    far = max(far, near + 1e-3)
+    pad = 0.005 * (far - near)
+    return max(near - min(pad, 0.05 * near), min_near), far + 0.03 * (far - near)
 
 
-def fit_directional(direction: np.ndarray, bounds: np.ndarray) -> LightFrustum:
+def _square_window(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The window [lo, hi] (x, y) widened by a margin (the silhouette off the map's edge, a
+    kernel's reach), then its narrower side to the wider one's length: square texels, so that a
+    k x k kernel covers the same world extent both ways."""
+    size = (hi - lo).max() * _MARGIN + 1e-6
+    centre = (lo + hi) / 2
+    return centre - size / 2, centre + size / 2
+
+
+def _view_plane(view: np.ndarray, plane_view) -> np.ndarray:
+    """A plane given in the light's view space (n . p + d >= 0), in world space: row vectors
+    map p_view = p_world @ view, so the world plane is view @ plane."""
+    return view @ np.asarray(plane_view, dtype=np.float64)
+
+
+def _relevant(boxes: list[Box], view: np.ndarray, planes: list, camera) -> tuple[np.ndarray, list]:
+    """The receivers the camera sees inside the light's half-space `planes` (view-space points),
+    and the shadow casters as boxes; with nothing visible, every box counts as seen."""
+    world = np.array([_view_plane(view, p) for p in planes]).reshape(-1, 4)
+    recv = np.concatenate([b.corners for b in boxes]) if camera is None else None
+    if camera is not None:
+        cam = clip_planes(camera)
+        hull = frustum_corners(camera)
+        recv = np.concatenate([clip_box(b.corners, np.vstack([cam, world]), hull) for b in boxes])
+    if len(recv) == 0 and camera is not None:
+        recv = np.concatenate([clip_box(b.corners, world) for b in boxes])
+    if len(recv) == 0:
+        raise LessonError("a light faces away from the whole scene")
+    return tf.apply(recv, view), [b for b in boxes if b.casts_shadows]
+
+
+def _caster_depths(casters: list[Box], view: np.ndarray, planes: list) -> np.ndarray:
+    """View-space depths (-z) of the casters' parts inside the planes: the casters that can
+    stand between the light and a visible receiver."""
+    world = np.array([_view_plane(view, p) for p in planes])
+    pts = [clip_box(b.corners, world) for b in casters]
+    pts = np.concatenate(pts) if pts else np.zeros((0, 3))
+    return -tf.apply(pts, view)[:, 2] if len(pts) else np.zeros(0)
+
+
+def fit_directional(direction: np.ndarray, boxes: list[Box], camera=None) -> LightFrustum:
+    """An orthographic box along the light: its window fitted to the visible receivers, its
+    near plane at the nearest caster over them, its far plane at the farthest of them."""
     axis = direction / np.linalg.norm(direction)
-    centre = bounds.mean(0)
-    radius = np.linalg.norm(bounds[1] - bounds[0]) / 2
-    eye = centre - axis * (radius * 2 + 1.0)
+    every = np.concatenate([b.corners for b in boxes])
+    centre = (every.min(0) + every.max(0)) / 2
+    radius = np.linalg.norm(every.max(0) - every.min(0)) / 2
+    eye = centre - axis * (radius * 2 + 1.0)  # behind everything: depths are all positive
     view = matrix44.create_look_at(eye, centre, _up_for(axis))
-    corners = _corners(bounds)
-    p = tf.apply(corners, view)
-    half_x = max(abs(p[:, 0]).max(), 1e-3) * _MARGIN
-    half_y = max(abs(p[:, 1]).max(), 1e-3) * _MARGIN
-    near, far = _depth_range(view, corners, 1e-3)
-    proj = matrix44.create_orthogonal_projection(-half_x, half_x, -half_y, half_y, near, far)
-    return LightFrustum(view, proj, near, far, True, eye, axis, (half_x, half_y))
+    recv, casters = _relevant(boxes, view, [], camera)
+    lo, hi = _square_window(recv[:, :2].min(0), recv[:, :2].max(0))
+    far_z = (-recv[:, 2]).max()
+    prism = [(1, 0, 0, -lo[0]), (-1, 0, 0, hi[0]), (0, 1, 0, -lo[1]), (0, -1, 0, hi[1]),
+             (0, 0, 1, far_z)]  # x >= lo, x <= hi, y likewise, -z <= far_z
+    depths = np.concatenate([-recv[:, 2], _caster_depths(casters, view, prism)])
+    near, far = _pad_range(depths.min(), far_z, 1e-3)
+    proj = matrix44.create_orthogonal_projection(lo[0], hi[0], lo[1], hi[1], near, far)
+    half = (hi - lo) / 2
+    return LightFrustum(view, proj, near, far, True, eye, axis, (half[0], half[1]),
+                        tuple((lo + hi) / 2))
 
 
-def fit_perspective(position: np.ndarray, axis: np.ndarray, fov_deg: float | None,
-                    bounds: np.ndarray, up: np.ndarray | None = None) -> LightFrustum:
-    """A perspective frustum from `position` along `axis`; `fov_deg` None fits it to the
-    scene's corners that lie in front of the light."""
+def fit_perspective(position: np.ndarray, axis: np.ndarray, boxes: list[Box], camera=None,
+                    up: np.ndarray | None = None, max_slope: float = _MAX_SLOPE) -> LightFrustum:
+    """A perspective frustum from `position`, looking along `axis` (its depth axis: a rect
+    light's depths are distances from its plane, as the filter-size step's similar triangles
+    need), with an off-centre window fitted to the visible receivers in front of the light,
+    the near plane at the nearest caster between the light and them."""
     axis = axis / np.linalg.norm(axis)
+    position = np.asarray(position, float)
     view = matrix44.create_look_at(position, position + axis, _up_for(axis) if up is None else up)
-    corners = _corners(bounds)
-    if fov_deg is None:
-        p = tf.apply(corners, view)
-        front = -p[:, 2] > 1e-6
-        if not front.any():
-            raise LessonError("a light faces away from the whole scene")
-        slope = np.abs(p[front, :2] / -p[front, 2:3]).max()
-        fov_deg = min(2 * math.degrees(math.atan(slope)) * _MARGIN, 170.0)
-    far_z = max(-tf.apply(corners, view)[:, 2].max(), 1e-2)
-    # The near plane as far out as the scene allows (depth precision), never behind the light.
-    near, far = _depth_range(view, corners, max(1e-3 * far_z, 1e-3))
-    proj = matrix44.create_perspective_projection(fov_deg, 1.0, near, far)
-    half = near * math.tan(math.radians(fov_deg) / 2)
-    return LightFrustum(view, proj, near, far, False, np.asarray(position, float), axis, (half, half))
+    every = np.concatenate([b.corners for b in boxes])
+    scale = max(np.abs(-tf.apply(every, view)[:, 2]).max(), 1e-2)
+    eps = max(1e-3 * scale, 1e-3)  # the light's own plane: nothing behind it is lit
+    recv, casters = _relevant(boxes, view, [(0, 0, -1, -eps)], camera)
+    slopes = np.clip(recv[:, :2] / -recv[:, 2:3], -max_slope, max_slope)
+    lo, hi = _square_window(slopes.min(0), slopes.max(0))
+    lo, hi = np.maximum(lo, -max_slope), np.minimum(hi, max_slope)
+    # The pyramid over the window: x >= lo (-z), x <= hi (-z), y likewise, -z >= eps. The depth
+    # range is that of the receivers inside it (not of those the window leaves out, beside a
+    # light that touches them), and of the casters between them and the light.
+    pyramid = [(1, 0, lo[0], 0), (-1, 0, -hi[0], 0), (0, 1, lo[1], 0), (0, -1, -hi[1], 0),
+               (0, 0, -1, -eps)]
+    z = -_relevant(boxes, view, pyramid, camera)[0][:, 2]
+    far_z = z.max()
+    depths = np.concatenate([z, _caster_depths(casters, view, pyramid + [(0, 0, 1, far_z)])])
+    near, far = _pad_range(depths.min(), far_z, eps)
+    proj = matrix44.create_perspective_projection_from_bounds(lo[0] * near, hi[0] * near,
+                                                              lo[1] * near, hi[1] * near, near, far)
+    half = (hi - lo) / 2 * near
+    return LightFrustum(view, proj, near, far, False, position, axis, (half[0], half[1]),
+                        tuple((lo + hi) / 2 * near))
 
 
-def fit(light, bounds: np.ndarray) -> LightFrustum:
+def fit(light, boxes, camera: np.ndarray | None = None) -> LightFrustum:
+    """The light's shadow frustum, fitted to what matters (lights/volumes.py): the receivers
+    the camera (a view-projection matrix) sees, and the casters between them and the light.
+    `boxes` is the scene as volumes.scene_boxes gives it, or its bounds (2, 3)."""
+    if isinstance(boxes, np.ndarray):
+        boxes = [Box(box_corners(boxes), True)]
+    every = np.concatenate([b.corners for b in boxes])
+    bounds = np.array([every.min(0), every.max(0)])
     if light.type == "directional":
-        return fit_directional(light.direction, bounds)
+        return fit_directional(light.direction, boxes, camera)
     if light.type == "spot":
-        return fit_perspective(light.position, light.direction, light.cone, bounds)
+        return fit_perspective(light.position, light.direction, boxes, camera,
+                               max_slope=min(math.tan(math.radians(light.cone / 2)), _MAX_SLOPE))
     if light.type == "rect":
-        # Rendered from the rectangle's centre, aligned with its edges, wide enough for the
-        # part of the scene in front of it (the light is one-sided).
-        return fit_perspective(light.position, light.direction, None, bounds, up=light.up)
+        # Rendered from the rectangle's centre, aligned with its edges, looking along its
+        # normal (the light is one-sided).
+        return fit_perspective(light.position, light.direction, boxes, camera, up=light.up)
     if light.type == "point":
-        # One perspective map aimed at the scene, wide enough to hold its bounding sphere: a
-        # point light outside the scene lights it from one side only.
+        # One perspective map aimed at the scene: a point light outside the scene lights it
+        # from one side only.
         centre = bounds.mean(0)
         radius = np.linalg.norm(bounds[1] - bounds[0]) / 2
         to_centre = centre - light.position
@@ -131,6 +200,5 @@ def fit(light, bounds: np.ndarray) -> LightFrustum:
             raise LessonError(f"light '{light.name}': a point light inside the scene's bounds "
                               "needs an omnidirectional shadow map; place it outside the scene "
                               "or use a spot light")
-        fov = math.degrees(2 * math.asin(min(radius / dist, 0.999))) * _MARGIN
-        return fit_perspective(light.position, to_centre, min(fov, 170.0), bounds)
+        return fit_perspective(light.position, to_centre, boxes, camera)
     raise LessonError(f"light '{light.name}': no shadow frustum for type '{light.type}'")

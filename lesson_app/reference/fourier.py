@@ -11,6 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 CSM_RANGE = 0.8  # as glsl/common/csm.glsl
+RECEIVER_MIN = -0.1  # as glsl/common/csm.glsl: how far the offset may move a receiver past 0
+
+
+def offset_receiver(d, offset: float, M: int):
+    """A receiver's depth less CSM's offset (in widths 1/M), clamped as the shaders do."""
+    return np.clip(np.asarray(d, dtype=np.float64) - offset / M, RECEIVER_MIN, 1.0)
 
 
 def squeeze(d):

@@ -369,12 +369,13 @@ def _check_shadow_frusta(scene: Scene, where: str) -> None:
     """A light no shadow map can be aimed from (a point light inside the scene, a rect light
     facing away from all of it) is bad input: said now, naming the file, not at the first frame."""
     from lesson_app.lights import frustum
+    from lesson_app.lights.volumes import scene_boxes
 
-    bounds = scene.bounds()
+    boxes = scene_boxes(scene)
     for i, light in enumerate(scene.lights):
         if light.type != "environment":
             try:
-                frustum.fit(light, bounds)
+                frustum.fit(light, boxes)
             except LessonError as e:
                 raise LessonError(f"{where}: lights[{i}]: {e}") from None
 
