@@ -157,7 +157,9 @@ def test_quick_run_writes_its_files(quick):
     out, results = quick
     assert results["quick"] and results["size"] == [96, 72] and results["samples"] == 32
     assert results["machine"]["renderer"] and results["machine"]["date"]
-    assert len(results["cases"]) == len(cases.HARD_SCENES) * len(cases.STEPS)
+    assert len(results["cases"]) == len(cases.HARD_SCENES) * (len(cases.STEPS) + len(cases.PRESET_FIXES))
+    fixes = [c for c in results["cases"] if c["step"] == "csm+contact"]
+    assert len(fixes) == len(cases.HARD_SCENES) and all(c["targets"] for c in fixes)
     table = (out / "table.md").read_text()
     for c in results["cases"]:
         assert f"| {c['scene']} | {c['step_number']} {c['step']} |" in table

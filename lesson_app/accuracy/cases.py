@@ -36,6 +36,9 @@ BY_NAME = {s.name: s for s in HARD_SCENES}
 # The lecture's shadow steps: the point-light maps (1-3), the area light (4), the environment
 # split into area lights (6). Step 5 has no shadows to measure.
 STEPS = ("shadow_map", "pcf", "csm", "filter_size", "env_shadows")
+# A step's preset that fixes what its defaults leave as the lesson, measured beside them as the
+# case `<step>+<preset>`: CSM's contact leak (steps/03_csm.toml, preset `contact`).
+PRESET_FIXES = {"csm": "contact"}
 
 
 def scene_info(name: str) -> HardScene:
@@ -66,10 +69,12 @@ class Target:
 def targets(scene: HardScene, step_id: str) -> list[Target]:
     """What a step must reach on a scene. Steps 1 and 2 are reported only: their hard shadow
     from the light's centre is not the area light's truth, and their error is the lesson."""
+    near_contact = scene.gap is not None and scene.gap <= 0.01 + 1e-9
     if step_id == "filter_size":
-        near_contact = scene.gap is not None and scene.gap <= 0.01 + 1e-9
         return [Target("leak", 0.20 if near_contact else 0.10, True),
                 Target("shadow_rmse", 0.10, True), Target("mean_v_lit", 0.95, False)]
+    if step_id == "csm+contact":  # the fix is held to step 4's leak targets, contacts included
+        return [Target("leak", 0.20 if near_contact else 0.10, True)]
     if step_id == "csm" and scene.gap is None:
         return [Target("leak", 0.10, True)]
     if step_id == "env_shadows" and scene.mesh:

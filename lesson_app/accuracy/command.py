@@ -70,8 +70,13 @@ def run(args) -> dict:
     scene_names = _list(args.scenes, [s.name for s in case_table.HARD_SCENES])
     step_ids = list(dict.fromkeys(get_step(s).id for s in _list(args.steps, case_table.STEPS)))
     scenes = measure.load_scenes(scene_names)
-    jobs = {(name, step): measure.make_job(scenes[name], step, config)
-            for name in scene_names for step in step_ids}  # every map read and checked now
+    jobs = {}  # every map read and checked now
+    for name in scene_names:
+        for step in step_ids:
+            jobs[name, step] = measure.make_job(scenes[name], step, config)
+            if step in case_table.PRESET_FIXES:
+                preset = case_table.PRESET_FIXES[step]
+                jobs[name, f"{step}+{preset}"] = measure.make_job(scenes[name], step, config, preset)
 
     gpu = headless.shared_gpu()
     about = machine(gpu)
@@ -86,7 +91,7 @@ def run(args) -> dict:
         truth, truth_s = truths.get(name, job)
         figures = metrics.case_metrics(v, truth["V"], truth["A"], truth["E"])
         targets = case_table.targets(info, step_id)
-        picture = f"{Path(name).stem}-{job.step.tag}.png"
+        picture = f"{Path(name).stem}-{job.step.tag}" + (f"-{job.preset}" if job.preset else "") + ".png"
         case = {"scene": name, "kind": info.kind, "gap": info.gap, "step": step_id,
                 "step_number": job.step.number, "figures": figures,
                 "targets": [{"figure": t.figure, "bound": t.bound, "at_most": t.at_most, "text": str(t),

@@ -28,9 +28,9 @@ def _has_environment(scene: Scene) -> bool:
     return any(light.type == "environment" for light in scene.lights)
 
 
-def make_job(scene: Scene, step_id: str, config: Config) -> headless.Job:
-    """The step with its defaults on the scene; the environment steps get the scene's own map
-    (or --env, or the default map), checked now."""
+def make_job(scene: Scene, step_id: str, config: Config, preset: str | None = None) -> headless.Job:
+    """The step with its defaults (or a preset of it) on the scene; the environment steps get the
+    scene's own map (or --env, or the default map), checked now."""
     step = get_step(step_id)
     if "split" in step.passes:
         if config.env is not None:
@@ -38,7 +38,7 @@ def make_job(scene: Scene, step_id: str, config: Config) -> headless.Job:
         elif not _has_environment(scene):
             scene = with_environment(scene, DEFAULT_ENV)
         headless.check_environment(scene)
-    return headless.Job(step, scene, step.knob_values(), config.size, config.time)
+    return headless.Job(step, scene, step.knob_values(preset), config.size, config.time, preset)
 
 
 def light_model(job: headless.Job) -> tuple:

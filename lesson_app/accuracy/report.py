@@ -48,7 +48,8 @@ def markdown(meta: dict, cases: list[dict]) -> str:
         "# Accuracy on the hard scenes",
         "",
         f"Every step's V against the ray-cast truth (Embree, {meta['samples']} rays per pixel and "
-        f"light), {w} x {h} pixels, t = {meta['time']:g} s, each step at its defaults; "
+        f"light), {w} x {h} pixels, t = {meta['time']:g} s, each step at its defaults "
+        "(`csm+contact`: step 3 with its preset `contact`, the fix of its contact leak); "
         f"{meta['machine']['renderer']}, {meta['machine']['date']}. Figures over the pixels that "
         "receive light (seen, unshadowed irradiance > 0). **leak**: share of the true umbra "
         "(truth V < 0.1) where the step shows V > 0.3; **shadow RMSE**: over pixels where either "

@@ -138,8 +138,13 @@ def make(ctx) -> Made:
     N /= np.linalg.norm(N)
     z_avg, L, search_r, penumbra_r = (float(v) for v in debug[pixel])
     uv = frustum.uv(P[None])[0]
-    d = receiver_depth(P, N, light, frustum, knobs, n)
+    # The step's search counts first what lies in front of the receiver's own plane (the bias of
+    # the whole box's reach), and where that is nothing, what lies in front by a texel's slope.
+    d = receiver_depth(P, N, light, frustum, knobs, n, reach=search_r)
     z_brute, share = brute_force_blockers(zmap, uv, search_r, d)
+    if share < 0.02:
+        d = receiver_depth(P, N, light, frustum, knobs, n)
+        z_brute, share = brute_force_blockers(zmap, uv, search_r, d)
     g = SideView.of(frustum, light, P, z_avg, z_brute, search_r, penumbra_r, n)
 
     fig = style.figure(15.0, 10.8)

@@ -12,7 +12,7 @@ from lesson_app.figures import style
 from lesson_app.figures.registry import Made
 
 KERNEL = 7
-MAP = 512  # one shadow-map size for all three, CSM's default
+MAP = 128  # one shadow-map size for all three: small enough that a texel spans several pixels
 VARIANTS = (
     ("pcf", "PCF, 7 × 7", ()),
     ("csm", "CSM, 7 × 7 blur", ("filter=blur",)),
