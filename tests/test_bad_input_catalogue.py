@@ -1,4 +1,4 @@
-"""The bad-input catalogue (README, "Bad input"), end to end through the command line: each case
+"""The bad-input catalogue (docs/robustness.md, "Bad input"), end to end through the command line: each case
 exits with status 2 and one line on stderr naming the file or option and what is wrong, with no
 traceback, and writes nothing at (or beside) the output path. tests/test_bad_input.py holds the
 first cases; this module the rest: EXR files, meshes, scene files, shaders and options."""

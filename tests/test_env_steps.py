@@ -102,7 +102,7 @@ def test_env_shadows_against_embree(gpu):
     ground (nine pixels in ten) RMSE of V is 0.034; on the robot, pole and torus themselves it
     is 0.16: self-shadowing of 5 cm limbs is below what a 512^2 map and 16 Fourier terms over a
     depth range of metres resolve, so the whole frame's RMSE is 0.058-0.061, above the 0.05 the
-    lecture's method was asked to reach (README, "Step 6 in numbers")."""
+    lecture's method was asked to reach (docs/accuracy.md, "Step 6 in numbers")."""
     job = headless.Job.make("env_shadows", "default", (160, 90), 0.7,
                             ["shadow_map_size=512", "M=16", "blocker_M=16"], env="studio")
     truth = reference(job, gpu, samples=512)

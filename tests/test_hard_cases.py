@@ -1,4 +1,4 @@
-"""The hard-case catalogue (README, "Hard cases"): the cases not held by a step's own tests.
+"""The hard-case catalogue (docs/robustness.md, "Hard cases"): the cases not held by a step's own tests.
 Every render here goes through headless.render, which refuses a frame with a NaN or Inf in any
 output; on top of that each case checks V in [0, 1] and, where there is one, a reference: the
 ray-cast truth, numpy's integral, or the same frame without the trouble."""

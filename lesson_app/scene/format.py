@@ -1,4 +1,4 @@
-"""The scene format (TOML), documented in README.md ("Scene format").
+"""The scene format (TOML), documented in docs/scenes.md.
 
     [camera]   position, target, up, fov (degrees, vertical)
     [[objects]] name, shape (plane | box | sphere | cylinder | capsule | torus | robot | mesh),

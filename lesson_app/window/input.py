@@ -1,5 +1,5 @@
-"""Keys: what each one does, in one table that the dispatcher, the panel and README's list all
-follow; and the knob shortcuts a step declares (`key = "K"` in its TOML)."""
+"""Keys: what each one does, in one table that the dispatcher, the panel and the list in
+docs/window.md all follow; and the knob shortcuts a step declares (`key = "K"` in its TOML)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import glfw
 
 from lesson_app.knobs import Knob
 
-# (keys as the panel shows them, what they do). README.md's "Window" section lists the same.
+# (keys as the panel shows them, what they do). docs/window.md lists the same.
 KEYS = (
     ("1-9", "choose a step"),
     ("Left / Right", "previous / next step"),
