@@ -17,6 +17,7 @@ from pathlib import Path
 from lesson_app import resources
 from lesson_app.errors import LessonError, near_miss
 from lesson_app.knobs import Knob, KnobValues
+from lesson_app.passes.base import STEP_PASSES
 from lesson_app.tomlio import load_toml
 
 _FIELDS = {"id", "title", "slide", "summary", "notice", "lesson", "extends", "drop", "program",
@@ -78,6 +79,7 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
             raise LessonError(f"{where}: missing '{required}'")
     if raw["id"] != m.group(2):
         raise LessonError(f"{where}: id '{raw['id']}' does not match the file name")
+    _check_passes(where, raw["passes"])
     knobs: dict[str, Knob] = {}
     parents = raw.get("extends", [])
     for parent_id in [parents] if isinstance(parents, str) else parents:
@@ -127,6 +129,28 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
                 program=program, passes=tuple(raw["passes"]), knobs=knobs,
                 presets=presets, path=path, basis=basis,
                 summary=" ".join(str(raw.get("summary", "")).split()))
+
+
+def _check_passes(where: str, passes) -> None:
+    if not isinstance(passes, list) or not all(isinstance(p, str) for p in passes):
+        raise LessonError(f"{where}: passes must be a list of pass names")
+    known = list(STEP_PASSES)
+    for name in passes:
+        if name not in STEP_PASSES:
+            raise LessonError(f"{where}: passes: unknown pass '{name}'{near_miss(name, known)}; "
+                              f"the passes are {', '.join(known)}")
+    if len(set(passes)) != len(passes):
+        raise LessonError(f"{where}: passes: a pass is listed twice")
+    if passes != sorted(passes, key=known.index):
+        raise LessonError(f"{where}: passes: list them in the order a frame runs them: "
+                          f"{', '.join(p for p in known if p in passes)}")
+    for name in ("gbuffer", "visibility", "compose"):
+        if name not in passes:
+            raise LessonError(f"{where}: passes: every frame has '{name}'")
+    for name in passes:
+        for needed in STEP_PASSES[name]:
+            if needed not in passes:
+                raise LessonError(f"{where}: passes: '{name}' needs '{needed}' before it")
 
 
 def _check_keys(where: str, knobs: dict[str, Knob]) -> None:

@@ -136,3 +136,21 @@ def test_every_knob_a_step_shows_is_read(step_id, monkeypatch):
             r.release()
         read |= knobs.values.read | {n for n in step.knobs if f"u_{n}" in live}
     assert set(step.knobs) <= read, f"{step_id} shows knobs nothing reads: {sorted(set(step.knobs) - read)}"
+
+
+@pytest.mark.parametrize("passes, message", [
+    ('["gbuffer", "depth", "basis", "filtr", "visibility", "compose"]',
+     "unknown pass 'filtr' (did you mean 'filter'?)"),
+    ('["gbuffer", "depth", "filter", "visibility", "compose"]', "'filter' needs 'basis' before it"),
+    ('["gbuffer", "visibility", "depth", "compose"]', "in the order a frame runs them"),
+    ('["gbuffer", "depth", "visibility"]', "every frame has 'compose'"),
+    ('["gbuffer", "depth", "depth", "visibility", "compose"]', "listed twice"),
+])
+def test_a_steps_passes_are_checked(tmp_path, passes, message):
+    """A typo in `passes` used to drop the pass without a word (a `filtr` step rendered with no
+    filter, exit 0); now the file is refused, in one line naming it."""
+    text = BASE.format(id="a", extra="").replace(
+        'passes = ["gbuffer", "depth", "visibility", "compose"]', f"passes = {passes}")
+    with pytest.raises(LessonError) as e:
+        _load(tmp_path, {"01_a.toml": text})
+    assert message in str(e.value) and "01_a.toml" in str(e.value) and "\n" not in str(e.value)

@@ -8,6 +8,11 @@ import numpy as np
 # light's shadow test and shading) are this project's additions to the usual list.
 KINDS = ("gbuffer", "depth", "basis", "filter", "blocker", "visibility", "shade", "split",
          "compose", "present")
+# The passes a step file may list (`passes = [...]`), in the order a frame runs them, each with
+# the ones it needs before it: a step names its frame, and a name the engine does not know, or
+# a filter with no basis images to filter, is an error rather than a pass quietly left out.
+STEP_PASSES = {"gbuffer": (), "split": (), "depth": (), "basis": ("depth",), "filter": ("basis",),
+               "visibility": ("gbuffer",), "compose": ("visibility",)}
 
 
 @dataclass
