@@ -29,6 +29,9 @@ class Knob:
     key: str = ""  # the window's shortcut, if any
     uniform: bool = True  # set as `u_<name>` on the step's programs
     label: str = ""
+    # An enum's choices as first declared: what the shader's values count in, so that a step
+    # narrowing the choices (step 4's `filter`: sat, mip) does not renumber them.
+    declared: tuple[str, ...] = ()
 
     @staticmethod
     def from_toml(table: dict, where: str) -> "Knob":
@@ -43,6 +46,7 @@ class Knob:
             raise LessonError(f"{where}: knob '{table['name']}' has type '{table['type']}', "
                               f"expected one of {', '.join(TYPES)}")
         knob = Knob(**{k: (tuple(v) if k == "choices" else v) for k, v in table.items()})
+        object.__setattr__(knob, "declared", knob.choices)
         if knob.type == "enum" and not knob.choices:
             raise LessonError(f"{where}: enum knob '{knob.name}' lists no choices")
         # The declared default must itself be valid: a typo in a step file fails at load time.
@@ -105,12 +109,20 @@ class Knob:
 
     # -- uses of the declaration ----------------------------------------------------------------
     def uniform_value(self, value) -> float | int:
-        """What the shader's `u_<name>` receives: enums as their index, bools as 0/1."""
+        """What the shader's `u_<name>` receives: enums as their index among the choices first
+        declared (the shader compares it with `<NAME>_<CHOICE>`, see defines()), bools as 0/1."""
         if self.type == "enum":
-            return self.choices.index(value)
+            return self.declared.index(value)
         if self.type == "bool":
             return int(value)
         return value
+
+    def defines(self) -> dict[str, int]:
+        """An enum's choices as GLSL names with stable values: `filter` gives FILTER_BLUR 0,
+        FILTER_SAT 1, FILTER_MIP 2 to every program of a step that has the knob."""
+        if self.type != "enum":
+            return {}
+        return {f"{self.name.upper()}_{c.upper()}": i for i, c in enumerate(self.declared)}
 
     def samples(self, count: int) -> list:
         """Points along this knob's declared range, for a benchmark sweep: every choice of an

@@ -59,14 +59,17 @@ class Renderer:
         self.program(step.program)  # compile now: a broken shader is reported before any frame
 
     def program(self, stages: dict, defines: dict | None = None):
-        key = (tuple(sorted(stages.items())), tuple(sorted((defines or {}).items())))
+        # The step's enums by name (knobs.Knob.defines), then the caller's own.
+        defines = {**self.step.defines, **(defines or {})}
+        key = (tuple(sorted(stages.items())), tuple(sorted(defines.items())))
         prog = self._programs.get(key)
         if prog is None:
             prog = self._programs[key] = self.gpu.shaders.program(self.ctx, stages, defines)
         return prog
 
     def compute(self, rel: str, defines: dict | None = None):
-        key = (("comp", rel),), tuple(sorted((defines or {}).items()))
+        defines = {**self.step.defines, **(defines or {})}
+        key = (("comp", rel),), tuple(sorted(defines.items()))
         prog = self._programs.get(key)
         if prog is None:
             prog = self._programs[key] = self.gpu.shaders.compute(self.ctx, rel, defines)

@@ -48,6 +48,12 @@ class Step:
     summary: str = ""  # one line: what the step adds (the README's table of steps)
 
     @property
+    def defines(self) -> dict[str, int]:
+        """Its enums' choices as GLSL names with stable values (knobs.Knob.defines), for every
+        program the step's frame compiles."""
+        return {k: v for knob in self.knobs.values() for k, v in knob.defines().items()}
+
+    @property
     def tag(self) -> str:
         """`NN_<id>`: the name of the step's file, folder of shaders, and pictures."""
         return f"{self.number:02d}_{self.id}"

@@ -154,3 +154,18 @@ def test_a_steps_passes_are_checked(tmp_path, passes, message):
     with pytest.raises(LessonError) as e:
         _load(tmp_path, {"01_a.toml": text})
     assert message in str(e.value) and "01_a.toml" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_a_narrowed_enum_keeps_its_values():
+    """Step 4 narrows `filter` to sat and mip; the shader still sees sat as FILTER_SAT = 1, as in
+    step 3 (by position in the narrowed list it was 0, which step 3's shader reads as blur)."""
+    csm, fs = get_step("csm").knobs["filter"], get_step("filter_size").knobs["filter"]
+    assert fs.choices == ("sat", "mip")
+    for choice in fs.choices:
+        assert fs.uniform_value(choice) == csm.uniform_value(choice)
+    assert get_step("filter_size").defines["FILTER_SAT"] == csm.uniform_value("sat") == 1
+    assert get_step("filter_size").defines == {**get_step("filter_size").defines,
+                                               **{k: v for k, v in get_step("csm").defines.items()
+                                                  if k.startswith("FILTER_")}}
+    for step in all_steps():
+        assert all(name.isidentifier() and name.isupper() for name in step.defines)

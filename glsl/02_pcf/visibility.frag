@@ -5,10 +5,10 @@
 #include "common/light_pass.glsl"
 
 uniform int u_kernel;  // k, odd
-uniform int u_kernel_shape;  // 0 box, 1 gaussian
+uniform int u_kernel_shape;  // KERNEL_SHAPE_BOX or KERNEL_SHAPE_GAUSSIAN
 
 float kernel_weight(int dx, int dy) {
-    if (u_kernel_shape == 0) return 1.0;
+    if (u_kernel_shape == KERNEL_SHAPE_BOX) return 1.0;
     float sigma = max(float(u_kernel) / 4.0, 0.5);  // the kernel spans +-2 sigma
     return exp(-float(dx * dx + dy * dy) / (2.0 * sigma * sigma));
 }

@@ -6,7 +6,7 @@ flat in int v_layer;
 uniform sampler2DArray u_source;
 uniform ivec2 u_direction;
 uniform int u_kernel;
-uniform int u_kernel_shape;  // 0 box, 1 gaussian (sigma = k / 4, as PCF)
+uniform int u_kernel_shape;  // KERNEL_SHAPE_BOX or KERNEL_SHAPE_GAUSSIAN (sigma = k / 4, as PCF)
 out vec4 out_value;
 
 void main() {
@@ -17,7 +17,7 @@ void main() {
     vec4 sum = vec4(0.0);
     float total = 0.0;
     for (int i = -r; i <= r; ++i) {
-        float w = (u_kernel_shape == 0) ? 1.0 : exp(-float(i * i) / (2.0 * sigma * sigma));
+        float w = (u_kernel_shape == KERNEL_SHAPE_BOX) ? 1.0 : exp(-float(i * i) / (2.0 * sigma * sigma));
         ivec2 q = clamp(p + i * u_direction, ivec2(0), last);  // clamp to edge, as PCF
         sum += w * texelFetch(u_source, ivec3(q, v_layer), 0);
         total += w;

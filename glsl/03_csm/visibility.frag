@@ -13,14 +13,14 @@ uniform float u_offset;
 uniform float u_scale;
 uniform int u_normalise;
 uniform int u_kernel;
-uniform int u_filter;  // 0 blur, 1 sat, 2 mip
+uniform int u_filter;  // FILTER_BLUR, FILTER_SAT or FILTER_MIP (the knob's choices)
 uniform sampler2DArray u_filtered;  // blur: the blurred basis; mip: the basis and its mip chain
 uniform usampler2DArray u_sat;
 uniform float u_sat_scale;
 
 vec4 filtered_basis(int layer, vec2 uv, ivec2 p) {
-    if (u_filter == 0) return texelFetch(u_filtered, ivec3(p, layer), 0);
-    if (u_filter == 1) {
+    if (u_filter == FILTER_BLUR) return texelFetch(u_filtered, ivec3(p, layer), 0);
+    if (u_filter == FILTER_SAT) {
         int r = u_kernel / 2;
         return sat_box_mean(u_sat, layer, p - r, p + r, u_sat_scale);
     }

@@ -16,7 +16,7 @@ uniform float u_alpha;
 uniform float u_offset;
 uniform float u_scale;
 uniform int u_normalise;
-uniform int u_filter;  // 0 sat, 1 mip
+uniform int u_filter;  // FILTER_SAT or FILTER_MIP (the knob's choices)
 uniform float u_sharpen;  // A of Annen's thesis, eq. 5.9
 uniform float u_sharpen_falloff;  // B
 uniform int u_contact_texels;  // the exact test's reach at contacts; 0: CSM alone
@@ -37,7 +37,7 @@ vec2 inside_radius(vec2 uv, vec2 r) {
 
 vec4 box_mean(int layer, vec2 uv, vec2 r) {
     r = inside_radius(uv, r);
-    if (u_filter == 0) {
+    if (u_filter == FILTER_SAT) {
         vec2 centre = uv * vec2(textureSize(u_sat, 0).xy);
         return sat_box_mean_smooth(u_sat, layer, centre - r - 0.5, centre + r + 0.5, u_sat_scale);
     }

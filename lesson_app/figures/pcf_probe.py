@@ -54,7 +54,7 @@ def pcf_visibility(depths, texels, receivers, kernel: int, shape: str = "box") -
     position = np.stack([x, y, -receivers, np.ones(n)], axis=1)[None]
     normal = np.tile([0.0, 0.0, 1.0, 0.0], (1, n, 1))  # facing the light: no slope, no cosine
     pool, geometry = TexturePool(ctx), Geometry(ctx)
-    prog = gpu.shaders.program(ctx, step.program)
+    prog = gpu.shaders.program(ctx, step.program, step.defines)
     try:
         inputs = {"u_gbuffer_position": _upload(pool, "position", position),
                   "u_gbuffer_normal": _upload(pool, "normal", normal),
