@@ -50,6 +50,7 @@ class Renderer:
         self.size = tuple(size)
         self.bounds = scene.bounds()
         self.boxes = scene_boxes(scene)  # what the light frusta are fitted to
+        self._frusta: dict = {}
         self.set_step(step, knobs)
 
     # -- configuration --------------------------------------------------------------------------
@@ -138,6 +139,18 @@ class Renderer:
         proj = matrix44.create_perspective_projection(cam.fov, w / h, near, far)
         return {"view": view, "proj": proj, "view_proj": view @ proj, "position": cam.position}
 
+    def frusta(self, lights: list, camera: np.ndarray) -> dict:
+        """Each light's frustum, fitted to what this camera sees: a pure function of the light
+        and the camera (the scene's boxes are fixed), kept from the last frame, since fitting
+        costs about 3 ms a light in Python and a still camera changes nothing."""
+        seen = camera.tobytes()
+        kept = {}
+        for light in lights:
+            key = (repr(light), seen)
+            kept[key] = self._frusta.get(key) or frustum.fit(light, self.boxes, camera)
+        self._frusta = kept  # this frame's only: as many as there are lights
+        return {light.name: kept[(repr(light), seen)] for light in lights}
+
     def passes(self, lights: list) -> list:
         """This frame's passes, in order: the camera's G-buffer; for each light the step's
         shadow passes (when it casts shadows: depth map, basis, filter) and its visibility and
@@ -222,7 +235,7 @@ class Renderer:
         frame = Frame(t=float(t), size=self.size, instances=self.scene.instances(float(t)),
                       frusta={}, camera=self.camera())
         lights = self.frame_lights(frame)
-        frame.frusta = {l.name: frustum.fit(l, self.boxes, frame.camera["view_proj"]) for l in lights}
+        frame.frusta = self.frusta(lights, frame.camera["view_proj"])
         frame.lights = lights
         frame.caster_sets = {l.name: casters_in_frustum(frame.instances, frame.frusta[l.name])
                              for l in lights if l.casts_shadows}

@@ -95,14 +95,14 @@ def _view_plane(view: np.ndarray, plane_view) -> np.ndarray:
 
 def _relevant(boxes: list[Box], view: np.ndarray, planes: list, camera) -> tuple[np.ndarray, list]:
     """The receivers the camera sees inside the light's half-space `planes` (view-space points),
-    and the shadow casters as boxes; with nothing visible, every box counts as seen."""
+    and the shadow casters as boxes; with no camera, or nothing visible, every box counts as
+    seen."""
     world = np.array([_view_plane(view, p) for p in planes]).reshape(-1, 4)
-    recv = np.concatenate([b.corners for b in boxes]) if camera is None else None
+    recv = np.zeros((0, 3))
     if camera is not None:
-        cam = clip_planes(camera)
-        hull = frustum_corners(camera)
-        recv = np.concatenate([clip_box(b.corners, np.vstack([cam, world]), hull) for b in boxes])
-    if len(recv) == 0 and camera is not None:
+        cam = np.vstack([clip_planes(camera), world])
+        recv = np.concatenate([clip_box(b.corners, cam, frustum_corners(camera)) for b in boxes])
+    if len(recv) == 0:
         recv = np.concatenate([clip_box(b.corners, world) for b in boxes])
     if len(recv) == 0:
         raise LessonError("a light faces away from the whole scene")
