@@ -5,12 +5,21 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 
+from lesson_app import inputs
 from lesson_app.errors import LessonError
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # argparse takes "-1e6", "-inf" and "-nan" for options (it knows only "-1" and "-.5"):
+        # `--time -1e6` would be "expected one argument". A value that starts like a number is
+        # a value, and its option's type says whether it is a valid one.
+        self._negative_number_matcher = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
     def error(self, message):  # one line, status 2, like every other bad input
         raise LessonError(message)
 
@@ -37,8 +46,9 @@ class _StepsHelp(argparse.HelpFormatter):
 
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene", default="default", help="built-in scene name or a .toml file")
-    p.add_argument("--size", default="960x540", help="WIDTHxHEIGHT")
-    p.add_argument("--time", type=float, default=0.0, help="animation time in seconds")
+    p.add_argument("--size", type=inputs.SIZE.parse, default="960x540", help="WIDTHxHEIGHT")
+    p.add_argument("--time", type=inputs.TIME.parse, default=0.0,
+                   help=f"animation time, {inputs.TIME.number.range_text()}")
     p.add_argument("--set", dest="assignments", action="append", default=[], metavar="NAME=VALUE",
                    help="set a knob of the step (repeatable)")
     p.add_argument("--preset", help="one of the step's named knob sets")
@@ -67,12 +77,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("render", help="render one step headlessly", formatter_class=_StepsHelp)
     p.add_argument("--step", help=f"the step to render: {STEP_IDS} (or its number, or NN_<id>)")
     p.add_argument("--compare", metavar="A,B", help="two steps side by side (left A, right B)")
-    p.add_argument("--split", type=float, default=0.5, help="with --compare: where A ends (0..1)")
+    p.add_argument("--split", type=inputs.SPLIT.parse, default=0.5,
+                   help="with --compare: where A ends (0..1)")
     p.add_argument("--out", required=True, help="PNG to write")
     p.add_argument("--exr", help="also write an EXR with R, G, B, V, A, P.X, P.Y, P.Z")
     p.add_argument("--explain", action="store_true", help="print the passes that ran with their ms")
     p.add_argument("--json", action="store_true", help="with --explain: the pass graph as JSON")
-    p.add_argument("--frames", type=int, default=1,
+    p.add_argument("--frames", type=inputs.FRAMES.parse, default=1,
                    help="render N consecutive frames (1/30 s apart), explain each; the last is written")
     p.add_argument("--no-cache", action="store_true",
                    help="run every pass every frame (no reuse of unchanged shadow maps)")
@@ -90,7 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"the step whose frame to ray-cast: {STEP_IDS} (or its number, or NN_<id>)")
     p.add_argument("--out", required=True,
                    help="EXR to write (R, G, B, V, A, P.*, E; its header records how it was made)")
-    p.add_argument("--samples", type=int, default=64, help="rays per pixel and light (stratified)")
+    p.add_argument("--samples", type=inputs.SAMPLES.parse, default=64,
+                   help="rays per pixel and light (stratified)")
     p.add_argument("--png", help="also write the reference picture as a PNG")
     _common(p)
 
@@ -103,8 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("walkthrough", help="render every step and its presets to a folder")
     p.add_argument("--out", required=True, help="folder for the pictures and index.md")
     p.add_argument("--scene", default="default")
-    p.add_argument("--size", default="640x360")
-    p.add_argument("--time", type=float, default=0.7)
+    p.add_argument("--size", type=inputs.SIZE.parse, default="640x360")
+    p.add_argument("--time", type=inputs.TIME.parse, default=0.7)
     p.add_argument("--no-compute", action="store_true")
     p.add_argument("--env", help="environment map for the environment steps (default: studio)")
 
@@ -138,8 +150,6 @@ def cmd_render(args) -> None:
     images.check_writable(args.out)
     if args.exr:
         images.check_writable(args.exr)
-    if not 1 <= args.frames <= 10000:
-        raise LessonError(f"--frames {args.frames}: must be in [1, 10000]")
     ref = None
     if args.against_reference:
         from dataclasses import replace
@@ -183,11 +193,11 @@ def cmd_reference(args) -> None:
     from lesson_app.reference.record import made_with
     from lesson_app.reference.truth import reference
 
-    if not 1 <= args.samples <= 65536:
-        raise LessonError(f"--samples {args.samples}: must be in [1, 65536]")
     job = headless.Job.make(args.step, args.scene, args.size, args.time, args.assignments, args.preset,
                             args.env, args.sanitize)
     images.check_writable(args.out)
+    if args.png:  # before the rays: a bad --png must not cost them, nor leave the EXR alone
+        images.check_writable(args.png)
     record = made_with(job, args.samples)
     with headless.no_compute(args.no_compute) as gpu:
         outputs = reference(job, gpu, args.samples, progress=sys.stderr.isatty())

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from lesson_app.errors import LessonError
+from lesson_app import inputs
 from lesson_app.gpu import context
 from lesson_app.images import to_srgb8
 from lesson_app.renderer import Renderer
@@ -16,14 +16,9 @@ from lesson_app.scene.format import Scene, load_scene, with_environment
 from lesson_app.steps import Step, get_step
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(x) for x in text.lower().split("x"))
-    except ValueError:
-        raise LessonError(f"--size {text}: expected WIDTHxHEIGHT, for example 960x540") from None
-    if not (1 <= w <= 8192 and 1 <= h <= 8192):
-        raise LessonError(f"--size {text}: width and height must be in [1, 8192]")
-    return w, h
+def parse_size(size: str | tuple) -> tuple[int, int]:
+    """(width, height) from "WxH" text or a pair, checked against --size's declaration."""
+    return inputs.SIZE.pair_values(size)
 
 
 @dataclass
@@ -42,13 +37,18 @@ class Job:
              sanitize: bool = False) -> "Job":
         s = get_step(step)
         knobs = s.knob_values(preset, list(assignments))
-        size = parse_size(size) if isinstance(size, str) else tuple(size)
+        size = parse_size(size)  # a pair given in code is held to the same range as --size
+        time = inputs.TIME.check(time)
+        if env is not None:  # a map file is checked even for a step that does not read it
+            from lesson_app.lights.envfile import check_source
+
+            check_source(env)
         the_scene = load_scene(scene)
         if env is not None:
             the_scene = with_environment(the_scene, env, sanitize)
         if "split" in s.passes:  # read and check the map now: bad input costs no GPU time
             check_environment(the_scene)
-        return Job(s, the_scene, knobs, size, float(time), preset, str(scene))
+        return Job(s, the_scene, knobs, size, time, preset, str(scene))
 
 
 def check_environment(scene: Scene) -> None:

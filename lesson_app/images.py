@@ -12,6 +12,7 @@ import numpy as np
 import OpenEXR
 from PIL import Image
 
+from lesson_app import input_files
 from lesson_app.errors import LessonError
 from lesson_app.resources import display_path
 
@@ -32,6 +33,11 @@ def check_writable(path: Path) -> None:
     """Fail before rendering when the output cannot be written (exit 2, nothing rendered)."""
     if Path(path).is_dir():  # else the render would run, and the final rename fail
         raise LessonError(f"{display_path(path)}: is a folder; give a file name")
+    if os.path.exists(path) and not Path(path).is_file():
+        # The final rename would replace a device or a pipe by a picture (/dev/null by a
+        # file, for root): refused, as is writing into one.
+        raise LessonError(f"{display_path(path)}: is {input_files.kind(os.stat(path).st_mode)}, "
+                          "not a file; give a file name")
     folder = Path(path).resolve().parent
     if not folder.is_dir():
         raise LessonError(f"{display_path(path)}: folder '{display_path(folder)}' does not exist")
@@ -85,18 +91,17 @@ def read_exr(path: Path) -> tuple[dict[str, np.ndarray], dict]:
     """(channels, header) of an EXR's first part: float32 arrays by channel name, and the
     header's attributes by name (extra string attributes as str)."""
     path = Path(path)
-    if not path.is_file():
-        raise LessonError(f"{display_path(path)}: file not found")
-    with _quiet_stderr():
-        try:
-            f = OpenEXR.File(str(path), separate_channels=True)  # R, G, B, not "RGB"
-            parts = len(f.parts)
-        except Exception as e:
-            raise LessonError(f"{display_path(path)}: not a readable EXR ({e})") from None
-    if parts == 0:  # OpenEXR 3.5 does not raise on a truncated file; it returns no parts
-        raise LessonError(f"{display_path(path)}: not a readable EXR (truncated or corrupt)")
-    channels = {name: np.asarray(ch.pixels, dtype=np.float32) for name, ch in f.channels().items()}
-    return channels, dict(f.header())
+    with input_files.reading(path, empty="not a readable EXR (empty: 0 bytes)"):
+        with _quiet_stderr():
+            try:
+                f = OpenEXR.File(str(path), separate_channels=True)  # R, G, B, not "RGB"
+                parts = len(f.parts)
+            except Exception as e:
+                raise LessonError(f"{display_path(path)}: not a readable EXR ({e})") from None
+        if parts == 0:  # OpenEXR 3.5 does not raise on a truncated file; it returns no parts
+            raise LessonError(f"{display_path(path)}: not a readable EXR (truncated or corrupt)")
+        channels = {name: np.asarray(ch.pixels, dtype=np.float32) for name, ch in f.channels().items()}
+        return channels, dict(f.header())
 
 
 class _quiet_stderr:

@@ -12,15 +12,18 @@ FULL = ((192, 144), 128)
 
 
 def add_arguments(parser) -> None:
+    from lesson_app.inputs import SAMPLES, SIZE, TIME
+
     parser.add_argument("--out", required=True, help="folder for table.md, results.json and the pictures")
-    parser.add_argument("--size", help=f"WIDTHxHEIGHT (default {FULL[0][0]}x{FULL[0][1]}, "
+    parser.add_argument("--size", type=SIZE.parse, help=f"WIDTHxHEIGHT (default {FULL[0][0]}x{FULL[0][1]}, "
                                        f"--quick {QUICK[0][0]}x{QUICK[0][1]})")
-    parser.add_argument("--samples", type=int,
+    parser.add_argument("--samples", type=SAMPLES.parse,
                         help=f"truth rays per pixel and light (default {FULL[1]}, --quick {QUICK[1]})")
     parser.add_argument("--scenes", help="comma-separated scenes (built-in names or .toml files; "
                                          "default: every hard scene)")
     parser.add_argument("--steps", help="comma-separated steps (ids or numbers; default 1,2,3,4,6)")
-    parser.add_argument("--time", type=float, default=0.0, help="animation time in seconds")
+    parser.add_argument("--time", type=TIME.parse, default=0.0,
+                        help=f"animation time, {TIME.number.range_text()}")
     parser.add_argument("--env", help="environment map of the environment steps on every scene "
                                       "(default: the scene's own, else studio)")
     parser.add_argument("--quick", action="store_true",

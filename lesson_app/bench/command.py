@@ -9,13 +9,16 @@ HELP = "accuracy against time: every method's ms and error against the ray-trace
 
 
 def add_arguments(parser) -> None:
+    from lesson_app.inputs import SIZE
+
     parser.add_argument("--out", required=True, help="folder for results.csv/json, the plots and report.md")
     parser.add_argument("--quick", action="store_true",
                         help="a small frame and few points (CI, under 2 minutes); not a measurement")
     parser.add_argument("--scene", default="default", help="built-in scene name or a .toml file")
     parser.add_argument("--env", help="environment map of the environment methods: a built-in "
                                       "name or an EXR file (default: the steps' own)")
-    parser.add_argument("--size", help="WIDTHxHEIGHT of the frame (default 160x90, --quick 96x54)")
+    parser.add_argument("--size", type=SIZE.parse,
+                        help="WIDTHxHEIGHT of the frame (default 160x90, --quick 96x54)")
 
 
 def check_folder(path):

@@ -9,11 +9,13 @@ What a real HDR file may carry, and what becomes of it:
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import OpenEXR
 
+from lesson_app import input_files
 from lesson_app.errors import LessonError, warn
 from lesson_app.images import _atomic, _quiet_stderr, check_writable
 from lesson_app.lights.envmap import FACE_FILES, FACE_ORDER, EnvMap, latlong_to_cube, unknown_map
@@ -24,18 +26,35 @@ _FACE_NAMES = {name.lower(): i for names in (FACE_FILES, FACE_ORDER) for i, name
 
 # --- reading ----------------------------------------------------------------------------------
 
+def check_source(name_or_file: str) -> None:
+    """What `--env` names, checked without reading a texel: a built-in map, or EXR files that
+    are there and are regular, readable, non-empty files."""
+    from lesson_app.lights.envmap import BUILTINS
+
+    text = str(name_or_file)
+    if text in BUILTINS:
+        return
+    paths = [text.replace("{face}", face) for face in FACE_FILES] if "{face}" in text else [text]
+    for path in paths:
+        _check_path(path, text)
+
+
+def _check_path(text: str, pattern: str) -> None:
+    path = Path(text)
+    if not os.path.lexists(path) and pattern == text and not (path.suffix or "/" in text or "\\" in text):
+        raise unknown_map(text)  # a word, not a path: a misspelt built-in
+    face = f" (face of {pattern})" if pattern != text else ""
+    input_files.check(path, missing=f"file not found{face}",
+                      empty=f"not a readable EXR file (empty: 0 bytes){face}")
+
+
 def load(name_or_file: str, sanitize: bool = False) -> EnvMap:
     text = str(name_or_file)
     if "{face}" in text:
         faces = _six_files(text)
         return EnvMap(_clean(np.stack(faces), text, sanitize), text)
     path = Path(text)
-    if path.is_dir():
-        raise LessonError(f"{display_path(path)}: is a folder, not an EXR file")
-    if not path.is_file():
-        if path.suffix or "/" in text or "\\" in text:
-            raise LessonError(f"{display_path(path)}: file not found")
-        raise unknown_map(text)
+    _check_path(text, text)
     where = display_path(path)
     parts = read_parts(path)
     if len(parts) == 1:
@@ -73,27 +92,29 @@ def env_from_image(img: np.ndarray, name: str, sanitize: bool = False, where: st
 def read_parts(path: Path) -> list[tuple[str, np.ndarray]]:
     """[(part name, (H, W, 3) float32 RGB)] of every part of an EXR file."""
     where = display_path(path)
-    with _quiet_stderr():  # the library's own complaints stay off the user's terminal
-        try:
-            f = OpenEXR.File(str(path), separate_channels=True)  # R, G, B may differ in type
-            parts = list(f.parts)
-        except Exception as e:
-            reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-            raise LessonError(f"{where}: not a readable EXR file ({reason})") from None
-    if not parts:  # OpenEXR 3.5 returns no parts, rather than raising, for a truncated file
-        raise LessonError(f"{where}: not a readable EXR file (truncated or corrupt)")
-    out = []
-    for i, part in enumerate(parts):
-        name = part.name() or f"part {i}"
-        channels = part.channels
-        missing = [c for c in "RGB" if c not in channels]
-        if missing:
-            found = ", ".join(sorted(channels)) or "none"
-            label = f"{where}" if len(parts) == 1 else f"{where}: part {name}"
-            raise LessonError(f"{label}: no channel {', '.join(missing)} (an environment map needs "
-                              f"R, G, B; found {found})")
-        rgb = np.stack([np.asarray(channels[c].pixels, dtype=np.float32) for c in "RGB"], -1)
-        out.append((name, rgb))
+    # The pixels are read inside: a file still being written is refused, not half-read.
+    with input_files.reading(path, empty="not a readable EXR file (empty: 0 bytes)"):
+        with _quiet_stderr():  # the library's own complaints stay off the user's terminal
+            try:
+                f = OpenEXR.File(str(path), separate_channels=True)  # R, G, B may differ in type
+                parts = list(f.parts)
+            except Exception as e:
+                reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                raise LessonError(f"{where}: not a readable EXR file ({reason})") from None
+        if not parts:  # OpenEXR 3.5 returns no parts, rather than raising, for a truncated file
+            raise LessonError(f"{where}: not a readable EXR file (truncated or corrupt)")
+        out = []
+        for i, part in enumerate(parts):
+            name = part.name() or f"part {i}"
+            channels = part.channels
+            missing = [c for c in "RGB" if c not in channels]
+            if missing:
+                found = ", ".join(sorted(channels)) or "none"
+                label = f"{where}" if len(parts) == 1 else f"{where}: part {name}"
+                raise LessonError(f"{label}: no channel {', '.join(missing)} (an environment map "
+                                  f"needs R, G, B; found {found})")
+            rgb = np.stack([np.asarray(channels[c].pixels, dtype=np.float32) for c in "RGB"], -1)
+            out.append((name, rgb))
     return out
 
 
@@ -101,8 +122,7 @@ def _six_files(pattern: str) -> list[np.ndarray]:
     faces, labels = [], []
     for face in FACE_FILES:
         path = Path(pattern.replace("{face}", face))
-        if not path.is_file():
-            raise LessonError(f"{display_path(path)}: file not found (face {face} of {pattern})")
+        _check_path(str(path), pattern)
         parts = read_parts(path)
         if len(parts) != 1:
             raise LessonError(f"{display_path(path)}: {len(parts)} parts: a cube face file has one")

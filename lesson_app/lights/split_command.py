@@ -7,17 +7,20 @@ HELP = "split an environment map into area lights (the slides' pre-computation) 
 
 
 def add_arguments(p) -> None:
+    from lesson_app.inputs import FACE_SIZE, THRESHOLD
+
     p.add_argument("--env", required=True, metavar="NAME|FILE",
                    help="a built-in map (sky, studio, white, sun) or an EXR file (lat-long, or a cube: "
                         "stacked, multipart, or six files with {face} in the path)")
-    p.add_argument("--threshold", required=True, type=float, metavar="T",
+    p.add_argument("--threshold", required=True, type=THRESHOLD.parse, metavar="T",
                    help="t in (0, 1]: a rectangle grows while its next strip brings more than t of its "
                         "energy (smaller t: larger, fewer lights)")
     p.add_argument("--splitter", default="greedy",
                    help="greedy (the slides) or median_cut (Debevec 2005, at the greedy split's light count)")
     p.add_argument("--json", required=True, metavar="F.json", help="the lights (and dark rectangles) to write")
     p.add_argument("--png", metavar="F.png", help="also draw the map and its lights as a cube cross")
-    p.add_argument("--size", type=int, default=64, help="face size of a built-in map (a file keeps its own)")
+    p.add_argument("--size", type=FACE_SIZE.parse, default=64,
+                   help=f"face size of a built-in map, {FACE_SIZE.number.range_text()} (a file keeps its own)")
     p.add_argument("--sanitize", action="store_true", help="replace NaN and Inf texels with 0 (a warning)")
 
 

@@ -14,31 +14,36 @@ expected, with the file and the table it is in."""
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from lesson_app import resources
+from lesson_app import inputs, resources
 from lesson_app.errors import LessonError, near_miss
 from lesson_app.scene import meshes, robot
 from lesson_app.scene import transforms as tf
 from lesson_app.tomlio import load_toml
 
 LIGHT_TYPES = ("directional", "spot", "point", "rect", "environment")
-# Every number in a scene file: far beyond what a classroom scene needs, and far enough inside
-# float32's range (3e38) that products of a few of them on the GPU stay finite.
-LIMIT = 1e6
+# Every number in a scene file is within LIMIT, then within its own range (inputs.SCENE).
+LIMIT = inputs.LIMIT
 ANIMATIONS = ("spin", "bob", "dance")
 
 
-class _Table:
-    """Typed access to one TOML table, with errors that say where."""
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
 
-    def __init__(self, data, where: str, allowed: set[str]):
+
+class _Table:
+    """Typed access to one TOML table, with errors that say where; `group` is its entry in
+    inputs.SCENE, the ranges of its numbers."""
+
+    def __init__(self, data, where: str, allowed: set[str], group: str | None = None):
         if not isinstance(data, dict):
             raise LessonError(f"{where}: expected a table, got {type(data).__name__}")
-        self.data, self.where = data, where
+        self.data, self.where, self.group = data, where, group
         for key in data:
             if key not in allowed:
                 raise LessonError(f"{where}: unknown key '{key}'{near_miss(key, allowed)}")
@@ -50,18 +55,17 @@ class _Table:
         try:
             if kind == "vec3" or kind == "vec2":
                 n = int(kind[-1])
-                ok = isinstance(value, list) and len(value) == n and all(
-                    isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)
+                ok = isinstance(value, list) and len(value) == n and all(_is_number(x) for x in value)
                 if not ok:
                     raise TypeError(f"a list of {n} numbers")
-                arr = np.array(value, dtype=np.float64)
-                if not (np.abs(arr) <= LIMIT).all():
+                # Compared before conversion: a TOML integer such as 10**400 has no float64.
+                if not all(abs(x) <= LIMIT for x in value):
                     raise TypeError(f"a list of {n} numbers in [-1e6, 1e6]")
-                return arr
+                return np.array(value, dtype=np.float64) + 0.0  # -0.0 is 0
             if kind == "float":
-                if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(value) <= LIMIT:
+                if not _is_number(value) or not abs(value) <= LIMIT:
                     raise TypeError("a number in [-1e6, 1e6]")
-                return float(value)
+                return float(value) + 0.0
             if kind == "bool":
                 if not isinstance(value, bool):
                     raise TypeError("true or false")
@@ -78,11 +82,27 @@ class _Table:
             raise LessonError(f"{self.where}: '{key}' must be {e}, got {value!r}") from None
         raise AssertionError(kind)
 
-    def positive(self, key, default):
-        v = self.get(key, default, "float")
-        if not v > 0:
-            raise LessonError(f"{self.where}: '{key}' must be > 0, got {v}")
-        return v
+    def number(self, key, default):
+        """A numeric key as inputs.SCENE declares it: of the right type and within LIMIT (get),
+        then within the key's own range. A default is the format's own, and trusted."""
+        field = inputs.SCENE[self.group][key]
+        if key not in self.data:
+            return default
+        count = field.count
+        if count == "1|3":  # a number, or one per axis
+            count = 3 if isinstance(self.data[key], list) else 1
+        value = self.get(key, None, "float" if count == 1 else f"vec{count}")
+        numbers = [float(x) for x in np.atleast_1d(value)]
+        shown = numbers[0] if count == 1 else numbers
+        rule = field.number
+        if not all(rule.accepts(x) for x in numbers):
+            if rule.nonzero and any(abs(x) < rule.nonzero for x in numbers):
+                raise LessonError(f"{self.where}: '{key}' must not be 0 (nor within "
+                                  f"{inputs.fmt(rule.nonzero)} of it), got {shown}")
+            raise LessonError(f"{self.where}: '{key}' must be in {rule.range_text()}, got {shown}")
+        if field.nonzero_vector and np.linalg.norm(value) < 1e-9:
+            raise LessonError(f"{self.where}: '{key}' must not be zero")
+        return value
 
 
 @dataclass
@@ -221,12 +241,10 @@ _LIGHT_KEYS = {"name", "type", "color", "intensity", "casts_shadows", "direction
 
 
 def _camera(data, where) -> Camera:
-    t = _Table(data, f"{where}: [camera]", {"position", "target", "up", "fov"})
-    cam = Camera(t.get("position", np.array([6.0, 4.0, 7.0]), "vec3"),
-                 t.get("target", np.zeros(3), "vec3"), t.get("up", np.array([0.0, 1.0, 0.0]), "vec3"),
-                 t.get("fov", 40.0, "float"))
-    if not 1.0 <= cam.fov <= 170.0:
-        raise LessonError(f"{where}: [camera]: 'fov' must be in [1, 170] degrees, got {cam.fov}")
+    t = _Table(data, f"{where}: [camera]", {"position", "target", "up", "fov"}, "camera")
+    cam = Camera(t.number("position", np.array([6.0, 4.0, 7.0])),
+                 t.number("target", np.zeros(3)), t.number("up", np.array([0.0, 1.0, 0.0])),
+                 t.number("fov", 40.0))
     if np.linalg.norm(cam.target - cam.position) < 1e-9:
         raise LessonError(f"{where}: [camera]: 'position' and 'target' coincide")
     view = (cam.target - cam.position) / np.linalg.norm(cam.target - cam.position)
@@ -237,7 +255,7 @@ def _camera(data, where) -> Camera:
 
 
 def _object(data, where, folder: Path, index: int) -> Object:
-    t = _Table(data, f"{where}: objects[{index}]", _OBJECT_KEYS)
+    t = _Table(data, f"{where}: objects[{index}]", _OBJECT_KEYS, "objects")
     shape = t.get("shape", None, "str")
     choices = (*meshes.PRIMITIVES, "robot", "mesh")
     if shape not in choices:
@@ -248,45 +266,35 @@ def _object(data, where, folder: Path, index: int) -> Object:
         file = t.get("file", None, "str")
         if not file:
             raise LessonError(f"{t.where}: shape 'mesh' needs 'file'")
-        mesh = meshes.load_file((folder / file).resolve())
+        # ".." made plain, links not followed: an error names the path the scene gives
+        # (a dangling link as the link, not as the file it points at).
+        mesh = meshes.load_file(Path(os.path.normpath(folder / file)))
     elif shape != "robot":
         defaults, _ = meshes.PRIMITIVES[shape]
         params = []
         for key, default in defaults.items():
-            if isinstance(default, list):
-                v = t.get(key, np.array(default), f"vec{len(default)}")
-                if (v <= 0).any():
-                    raise LessonError(f"{t.where}: '{key}' must be > 0")
-                params.append((key, tuple(float(x) for x in v)))
-            else:
-                params.append((key, t.positive(key, default)))
+            v = t.number(key, np.array(default) if isinstance(default, list) else float(default))
+            params.append((key, tuple(float(x) for x in v) if isinstance(default, list) else float(v)))
         try:
             mesh = meshes.primitive(shape, tuple(params))
         except LessonError as e:  # say where: the primitive is built from this table
             raise LessonError(f"{t.where}: {e}") from None
-    uniform_scale = not isinstance(t.data.get("scale", 1.0), list)  # a number or [x, y, z]
-    s = np.broadcast_to(t.get("scale", 1.0, "float") if uniform_scale else t.get("scale", None, "vec3"), (3,))
-    if (np.abs(s) < 1e-9).any():
-        raise LessonError(f"{t.where}: 'scale' must not be 0")
-    model = (tf.scale(s) @ tf.rotate_euler_deg(t.get("rotation", np.zeros(3), "vec3"))
-             @ tf.translate(t.get("position", np.zeros(3), "vec3")))
+    s = np.broadcast_to(t.number("scale", 1.0), (3,))  # a number or [x, y, z]
+    model = (tf.scale(s) @ tf.rotate_euler_deg(t.number("rotation", np.zeros(3)))
+             @ tf.translate(t.number("position", np.zeros(3))))
     anim = None
     if "animation" in t.data:
         a = _Table(t.get("animation", None, "table"), f"{t.where}: animation",
-                   {"kind", "axis", "speed", "amplitude", "frequency"})
+                   {"kind", "axis", "speed", "amplitude", "frequency"}, "animation")
         kind = a.get("kind", None, "str")
         if kind not in ANIMATIONS:
             raise LessonError(f"{a.where}: 'kind' must be one of {', '.join(ANIMATIONS)}, got {kind!r}")
         if kind == "dance" and shape != "robot":
             raise LessonError(f"{a.where}: only the robot dances")
-        axis = a.get("axis", np.array([0.0, 1.0, 0.0]), "vec3")
-        if np.linalg.norm(axis) < 1e-9:
-            raise LessonError(f"{a.where}: 'axis' must not be zero")
-        anim = Animation(kind, axis / np.linalg.norm(axis), a.get("speed", 30.0, "float"),
-                         a.get("amplitude", 0.2, "float"), a.get("frequency", 0.5, "float"))
-    albedo = t.get("albedo", np.array([0.8, 0.8, 0.8]), "vec3")
-    if (albedo < 0).any() or (albedo > 1).any():
-        raise LessonError(f"{t.where}: 'albedo' must be in [0, 1]")
+        axis = a.number("axis", np.array([0.0, 1.0, 0.0]))
+        anim = Animation(kind, axis / np.linalg.norm(axis), a.number("speed", 30.0),
+                         a.number("amplitude", 0.2), a.number("frequency", 0.5))
+    albedo = t.number("albedo", np.array([0.8, 0.8, 0.8]))
     return Object(t.get("name", f"{shape}{index}", "str"), shape, mesh, model, albedo,
                   t.get("casts_shadows", True, "bool"), anim)
 
@@ -298,24 +306,22 @@ def _env_builtins():
 
 
 def _light(data, where, index: int, folder: Path) -> Light:
-    t = _Table(data, f"{where}: lights[{index}]", _LIGHT_KEYS)
+    t = _Table(data, f"{where}: lights[{index}]", _LIGHT_KEYS, "lights")
     kind = t.get("type", None, "str")
     if kind not in LIGHT_TYPES:
         raise LessonError(f"{t.where}: 'type' must be one of {', '.join(LIGHT_TYPES)}, got {kind!r}"
                           + (near_miss(kind, LIGHT_TYPES) if kind else ""))
-    light = Light(kind, t.get("color", np.ones(3), "vec3"), t.get("intensity", 1.0, "float"),
+    light = Light(kind, t.number("color", np.ones(3)), t.number("intensity", 1.0),
                   t.get("casts_shadows", True, "bool"), name=t.get("name", f"{kind}{index}", "str"))
-    if (light.color < 0).any() or light.intensity < 0:
-        raise LessonError(f"{t.where}: 'color' and 'intensity' must not be negative")
     if kind in ("spot", "point", "rect"):
         if "position" not in t.data:
             raise LessonError(f"{t.where}: a {kind} light needs 'position'")
-        light.position = t.get("position", None, "vec3")
+        light.position = t.number("position", None)
     if kind in ("directional", "spot", "rect"):
-        d = t.get("direction", None, "vec3")
+        d = t.number("direction", None)
         if d is None and "target" in t.data:
             base = light.position if light.position is not None else np.zeros(3)
-            d = t.get("target", None, "vec3") - base
+            d = t.number("target", None) - base
         if d is None:
             raise LessonError(f"{t.where}: a {kind} light needs 'direction' (or 'target')")
         if np.linalg.norm(d) < 1e-9:
@@ -323,33 +329,27 @@ def _light(data, where, index: int, folder: Path) -> Light:
         light.direction = d / np.linalg.norm(d)
     if kind == "rect":
         # A one-sided rectangle facing `direction`; `up` fixes its rotation about that axis.
-        light.width, light.height = t.get("width", 1.0, "float"), t.get("height", 1.0, "float")
-        if light.width < 0 or light.height < 0:
-            raise LessonError(f"{t.where}: 'width' and 'height' must not be negative")
-        up = t.get("up", np.array([0.0, 0.0, -1.0]) if abs(light.direction[1]) > 0.9
-                   else np.array([0.0, 1.0, 0.0]), "vec3")
+        light.width, light.height = t.number("width", 1.0), t.number("height", 1.0)
+        up = t.number("up", np.array([0.0, 0.0, -1.0]) if abs(light.direction[1]) > 0.9
+                      else np.array([0.0, 1.0, 0.0]))
         up = up - np.dot(up, light.direction) * light.direction
         if np.linalg.norm(up) < 1e-6:
             raise LessonError(f"{t.where}: 'up' must not be parallel to 'direction'")
         light.up = up / np.linalg.norm(up)
     if kind == "directional":
-        light.angle = t.get("angle", 0.0, "float")
-        if not 0.0 <= light.angle <= 90.0:
-            raise LessonError(f"{t.where}: 'angle' (angular diameter) must be in [0, 90] degrees")
+        light.angle = t.number("angle", 0.0)
     if kind == "environment":
         # The map is resolved (and checked) when a step that uses it loads it.
         light.map = t.get("map", "sky", "str")
         if light.map not in _env_builtins() and not Path(light.map).is_absolute():
             light.map = str((folder / light.map).resolve()) if (folder / light.map).exists() else light.map
     if kind == "spot":
-        light.cone = t.get("cone", 60.0, "float")
-        if not 1.0 <= light.cone <= 160.0:
-            raise LessonError(f"{t.where}: 'cone' must be in [1, 160] degrees")
+        light.cone = t.number("cone", 60.0)
     return light
 
 
 def parse_scene(raw: dict, where: str, folder: Path, name: str) -> Scene:
-    top = _Table(raw, where, {"camera", "objects", "lights", "background", "ambient"})
+    top = _Table(raw, where, {"camera", "objects", "lights", "background", "ambient"}, "top")
     objects_raw = raw.get("objects", [])
     lights_raw = raw.get("lights", [])
     if not isinstance(objects_raw, list) or not objects_raw:
@@ -359,8 +359,8 @@ def parse_scene(raw: dict, where: str, folder: Path, name: str) -> Scene:
     scene = Scene(name=name, camera=_camera(raw.get("camera", {}), where),
                   objects=[_object(o, where, folder, i) for i, o in enumerate(objects_raw)],
                   lights=[_light(lt, where, i, folder) for i, lt in enumerate(lights_raw)],
-                  background=top.get("background", np.array([0.05, 0.06, 0.08]), "vec3"),
-                  ambient=top.get("ambient", 0.12, "float"))
+                  background=top.number("background", np.array([0.05, 0.06, 0.08])),
+                  ambient=top.number("ambient", 0.12))
     _check_shadow_frusta(scene, where)
     return scene
 
@@ -372,12 +372,30 @@ def _check_shadow_frusta(scene: Scene, where: str) -> None:
     from lesson_app.lights.volumes import scene_boxes
 
     boxes = scene_boxes(scene)
+    camera = _square_view_proj(scene)
     for i, light in enumerate(scene.lights):
         if light.type != "environment":
             try:
-                frustum.fit(light, boxes)
+                frustum.fit(light, boxes, camera)
             except LessonError as e:
                 raise LessonError(f"{where}: lights[{i}]: {e}") from None
+
+
+def _square_view_proj(scene: Scene) -> np.ndarray:
+    """The scene camera's view-projection at an aspect of 1, as the renderer makes it. Without a
+    camera the fit keeps every box, behind the light or not, so a light that lights nothing
+    (a spot or rect light aimed away from the scene) would pass here and fail at the first
+    frame, in a line that names no file. Whether a light lights anything does not depend on
+    the picture's aspect: with no receiver in view, the fit falls back to every box in front
+    of the light."""
+    from pyrr import matrix44
+
+    cam, bounds = scene.camera, scene.bounds()
+    centre, radius = bounds.mean(0), np.linalg.norm(bounds[1] - bounds[0]) / 2
+    dist = np.linalg.norm(centre - cam.position)
+    near = max(0.02, dist - radius - 0.1) if dist > radius else 0.02
+    view = matrix44.create_look_at(cam.position, cam.target, cam.up)
+    return view @ matrix44.create_perspective_projection(cam.fov, 1.0, near, dist + radius + 1.0)
 
 
 def with_environment(scene: Scene, env: str, sanitize: bool = False) -> Scene:
@@ -405,5 +423,5 @@ def load_scene(name_or_file: str) -> Scene:
             raise LessonError(f"unknown scene '{name_or_file}'{near_miss(name_or_file, builtin_names())}; "
                               f"built-in scenes: {', '.join(builtin_names())}, or give a .toml file")
         path = builtin
-    raw = load_toml(path)
+    raw = load_toml(path, empty="is empty (0 bytes); a scene needs at least one [[objects]] table")
     return parse_scene(raw, resources.display_path(path), path.resolve().parent, path.stem)

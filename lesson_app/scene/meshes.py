@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from lesson_app import input_files
 from lesson_app.errors import LessonError, warn
 from lesson_app.resources import display_path
 
@@ -97,13 +98,14 @@ def primitive(shape: str, params: tuple) -> MeshData:
 
 def load_file(path: Path) -> MeshData:
     shown = display_path(path)
-    if not path.is_file():
-        raise LessonError(f"{shown}: mesh file not found")
-    try:
-        loaded = trimesh.load(str(path), force="mesh", process=False)
-    except Exception as e:  # trimesh raises many types for unreadable files
-        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise LessonError(f"{shown}: cannot read mesh ({msg})") from None
+    # A folder, a device, a pipe, an unreadable or empty file, one that changes while read.
+    with input_files.reading(path, missing="mesh file not found",
+                             empty="mesh has no faces (the file is empty: 0 bytes)"):
+        try:
+            loaded = trimesh.load(str(path), force="mesh", process=False)
+        except Exception as e:  # trimesh raises many types for unreadable files
+            msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise LessonError(f"{shown}: cannot read mesh ({msg})") from None
     if not isinstance(loaded, trimesh.Trimesh):
         raise LessonError(f"{shown}: no triangle mesh in the file")
     return MeshData(loaded, shown)

@@ -1,0 +1,578 @@
+"""Every number that enters, fed through the real command line (`main`, in this process; a few
+through a subprocess): each numeric option of every command (lesson_app.inputs.COMMANDS), each
+knob through `--set` (its step file's range) and each numeric field of the scene format
+(inputs.SCENE) gets NaN, +-Inf, -0.0, +-1e308, 2^63, 10^400, the values just outside its range
+and the values just inside it; hypothesis adds values of its own. Each call ends with exit 0, a
+finite picture and the value asked for where the command used it; or with exit 2, one line
+naming the option (or the file and the field) and nothing written. Never exit 1, a traceback or
+a RuntimeWarning (an overflow on the way to a picture).
+
+Where one run of a command takes minutes (bench, the walkthrough, the window's loop, thousands
+of frames, a 1024^2 built-in map), its work is replaced by a recorder once the command has
+checked its input, and the test checks that the value arrived as asked; their own tests run them."""
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import warnings
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
+from PIL import Image
+
+from lesson_app import compare, headless, images, inputs
+from lesson_app.cli import build_parser, main
+from lesson_app.errors import LessonError
+from lesson_app.lights import envmap, skies
+from lesson_app.scene import format as scene_format
+from lesson_app.scene import meshes
+from lesson_app.scene import transforms as tf
+from lesson_app.steps import all_steps, get_step
+from test_bad_input_catalogue import fails_cleanly
+from test_properties import SETTINGS
+
+SPECIAL = [math.nan, math.inf, -math.inf, -0.0, 1e308, -1e308, 2**63, 10**400]
+RANDOM = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-2**70, 2**70))
+
+
+def text(v) -> str:
+    """A value as a user types it (and as TOML writes it): nan, inf, -0.0, 1e+308."""
+    if isinstance(v, float) and math.isnan(v):
+        return "nan"
+    return str(v) if isinstance(v, int) else repr(v)
+
+
+def accepted(number: inputs.Number, v) -> bool:
+    """Whether the declaration takes v written as text(v): an integer option takes integers
+    only; a float one any number that is finite as a float and in range."""
+    if number.kind == "int":
+        return isinstance(v, int) and number.accepts(v)
+    try:
+        return number.accepts(float(v))
+    except OverflowError:
+        return False
+
+
+def values_for(number: inputs.Number) -> list:
+    outside, inside = number.edges()
+    return SPECIAL + outside + inside
+
+
+def with_examples(cases, test):
+    """Every case with every special value and edge, as explicit examples run each time."""
+    for case in cases:
+        for value in values_for(case.number):
+            test = example(case=case, value=value)(test)
+    return test
+
+
+def run(capsys, args, folder: Path):
+    """main(args) in this process, every RuntimeWarning an error; (exit status, stderr)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        code = main([str(a) for a in args])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert "Traceback" not in err and not err.strip(), err
+    assert not [p for p in folder.rglob(".tmp-*")], "a temporary file was left behind"
+    return code
+
+
+def refused(capsys, args, out: Path, *needles):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        return fails_cleanly(capsys, args, out, *needles)
+
+
+def fresh_folder(tmp_path: Path) -> Path:
+    import tempfile
+
+    return Path(tempfile.mkdtemp(dir=tmp_path))
+
+
+def finite_exr(path: Path) -> None:
+    channels = images.read_exr_channels(path)
+    assert all(np.isfinite(c).all() for c in channels.values())
+
+
+def positive_zero(x) -> bool:
+    return x != 0 or math.copysign(1.0, x) == 1.0
+
+
+# --- what each command's work was given ------------------------------------------------------------
+
+@pytest.fixture
+def seen(monkeypatch):
+    """Spies on the commands' work, recording what each was given. The work runs, except where
+    one run takes minutes: the window, the walkthrough, bench; of many frames the last alone;
+    a built-in map larger than 8^2 texels a face at 8^2; accuracy's per-case picture (a
+    matplotlib figure, 30 s at 4 x 8192) is not drawn."""
+    record = {}
+    real_frames, real_compare, real_load_env = headless.render_frames, compare.render_compare, envmap.load_env
+
+    def render_frames(job, count, gpu=None, cache=True):
+        record.update(job=job, count=count)
+        if count > 3:
+            job, count = replace(job, time=job.time + (count - 1) * headless.FRAME_STEP), 1
+        return real_frames(job, count, gpu, cache)
+
+    def render_compare(*args):
+        record.update(time=args[3], split=args[5])
+        return real_compare(*args)
+
+    def load_env(name, size=64, sanitize=False):
+        record.update(face_size=size)
+        return real_load_env(name, min(size, 8), sanitize)
+
+    monkeypatch.setattr(headless, "render_frames", render_frames)
+    monkeypatch.setattr(compare, "render_compare", render_compare)
+    monkeypatch.setattr(envmap, "load_env", load_env)
+    monkeypatch.setattr("lesson_app.window.app.run", lambda job, **kw: record.update(job=job))
+    monkeypatch.setattr("lesson_app.walkthrough.run", lambda out, **kw: record.update(kw))
+    monkeypatch.setattr("lesson_app.bench.command.run", lambda args: record.update(args=args))
+    monkeypatch.setattr("lesson_app.accuracy.pictures.save_case", lambda path, *a, **kw: None)
+    return record
+
+
+# --- the command line ------------------------------------------------------------------------------
+
+class Case:
+    """One numeric option of one command; for WIDTHxHEIGHT, the width or the height."""
+
+    def __init__(self, command: str, option: inputs.Option, slot: str = ""):
+        self.command, self.option, self.slot, self.number = command, option, slot, option.number
+
+    def __repr__(self):
+        return f"{self.command} {self.option.flag}{' ' + self.slot if self.slot else ''}"
+
+    def value_text(self, v) -> str:
+        if not self.option.pair:
+            return text(v)
+        return f"{text(v)}x3" if self.slot == "width" else f"4x{text(v)}"
+
+
+CLI_CASES = [Case(command, o, slot) for command, options in inputs.COMMANDS.items() for o in options
+             for slot in (("width", "height") if o.pair else ("",))]
+
+
+def cli_args(case: Case, value: str, folder: Path) -> tuple[list, Path]:
+    """The command line that gives `value` to the case's option, and the output that a refusal
+    must not write."""
+    small = ["--scene", "contact", "--size", "16x12", "--set", "shadow_map_size=64"]
+    if case.command == "render":
+        out = folder / "x.png"
+        first = ["--compare", "shadow_map,pcf"] if case.option is inputs.SPLIT else \
+            ["--step", "shadow_map", "--exr", folder / "x.exr"]
+        args = ["render", *first, *small, "--out", out]
+    elif case.command == "reference":
+        out = folder / "r.exr"
+        args = ["reference", "--step", "shadow_map", *small, "--size", "4x3", "--samples", "1", "--out", out]
+    elif case.command == "window":
+        out = folder / "nothing"
+        args = ["window", "--step", "shadow_map", *small]
+    elif case.command == "walkthrough":
+        out = folder / "walk"
+        args = ["walkthrough", "--scene", "contact", "--size", "16x12", "--out", out]
+    elif case.command == "split-env":
+        out = folder / "s.json"
+        args = ["split-env", "--env", "sky", "--threshold", "0.1", "--size", "4", "--json", out]
+    elif case.command == "bench":
+        out = folder / "bench"
+        args = ["bench", "--quick", "--scene", "contact", "--out", out]
+    else:
+        out = folder / "acc"
+        args = ["accuracy", "--quick", "--scenes", "contact", "--steps", "1", "--size", "8x6",
+                "--samples", "1", "--out", out]
+    return [*args, case.option.flag, value], out  # the last of an option given twice counts
+
+
+def check_arrived(case: Case, v, folder: Path, record: dict) -> None:
+    """The value reached the command's work as asked (and -0.0 as 0)."""
+    o, x = case.option, case.number.normal(v)
+    size = ((x, 3) if case.slot == "width" else (4, x)) if o.pair else None
+    c = case.command
+    if c == "render":
+        png = np.asarray(Image.open(folder / "x.png"))
+        if o is inputs.SPLIT:
+            assert record["split"] == x and positive_zero(record["split"])
+            column = int(round(x * 16))
+            if 0 < column < 16:
+                assert (png[:, column] == 230).all()  # the divider, where the value puts it
+            return
+        finite_exr(folder / "x.exr")
+        job = record["job"]
+        if o is inputs.SIZE:
+            assert png.shape[:2] == (size[1], size[0]) and job.size == size
+        elif o is inputs.TIME:
+            assert job.time == x and positive_zero(job.time)
+        elif o is inputs.FRAMES:
+            assert record["count"] == x
+    elif c == "reference":
+        header = images.read_exr(folder / "r.exr")[1]  # the reference's record of its frame
+        finite_exr(folder / "r.exr")
+        if o is inputs.SIZE:
+            assert header["lessonApp.size"] == f"{size[0]}x{size[1]}"
+        elif o is inputs.TIME:
+            assert header["lessonApp.time"] == repr(x)
+        else:
+            assert header["lessonApp.samples"] == str(x)
+    elif c == "window":
+        job = record["job"]
+        assert (job.size == size) if o.pair else (job.time == x and positive_zero(job.time))
+    elif c == "walkthrough":
+        assert record["size"] == f"{size[0]}x{size[1]}" if o.pair else \
+            (record["time"] == x and positive_zero(record["time"]))
+    elif c == "split-env":
+        data = json.loads((folder / "s.json").read_text())
+        assert data["threshold"] == x if o is inputs.THRESHOLD else record["face_size"] == x
+    elif c == "bench":
+        assert record["args"].size == f"{size[0]}x{size[1]}"
+    else:
+        meta = json.loads((folder / "acc" / "results.json").read_text())
+        got = {inputs.SIZE: meta["size"], inputs.TIME: meta["time"], inputs.SAMPLES: meta["samples"]}[o]
+        assert got == (list(size) if o.pair else x)
+
+
+@settings(max_examples=40, **SETTINGS)
+@given(case=st.sampled_from(CLI_CASES), value=RANDOM)
+def _options(capsys, tmp_path, seen, case, value):
+    folder = fresh_folder(tmp_path)
+    seen.clear()
+    args, out = cli_args(case, case.value_text(value), folder)
+    if accepted(case.number, value):
+        run(capsys, args, folder)
+        check_arrived(case, value, folder, seen)
+    else:
+        line = refused(capsys, args, out, case.option.flag)
+        assert case.value_text(value) in line
+
+
+test_every_numeric_option_of_every_command = with_examples(CLI_CASES, _options)
+
+
+# --- knobs (--set) -----------------------------------------------------------------------------------
+
+class KnobCase:
+    def __init__(self, step, knob):
+        self.step, self.knob = step, knob
+        self.number = inputs.Number(knob.type, knob.min, knob.max)
+
+    def __repr__(self):
+        return f"--set {self.knob.name} ({self.step.id})"
+
+    def accepts(self, v) -> bool:
+        if not accepted(self.number, v):
+            return False
+        k = self.knob
+        return not ((k.odd and v % 2 == 0) or (k.pow2 and int(v) & (int(v) - 1)))
+
+
+def _knob_cases() -> list[KnobCase]:
+    cases, named = [], set()
+    for step in all_steps():  # each knob under the step that declares it
+        for name, knob in step.knobs.items():
+            if name not in named and knob.type in ("int", "float"):
+                named.add(name)
+                cases.append(KnobCase(step, knob))
+    return cases
+
+
+KNOB_CASES = _knob_cases()
+
+
+@settings(max_examples=20, **SETTINGS)
+@given(case=st.sampled_from(KNOB_CASES), value=RANDOM)
+def _knobs(capsys, tmp_path, seen, case, value):
+    folder = fresh_folder(tmp_path)
+    seen.clear()
+    name = case.knob.name
+    small = ["--set", "shadow_map_size=64"] if "shadow_map_size" in case.step.knobs and name != "shadow_map_size" else []
+    out = folder / "x.png"
+    args = ["render", "--step", case.step.id, "--scene", "contact", "--size", "16x12", *small,
+            "--set", f"{name}={text(value)}", "--out", out, "--exr", folder / "x.exr"]
+    if case.accepts(value):
+        run(capsys, args, folder)
+        finite_exr(folder / "x.exr")
+        # -0.0 arrives as it is: equal to 0 in the shader, and in a reference's record.
+        assert seen["job"].knobs[name] == case.number.normal(value)
+    else:
+        refused(capsys, args, out, f"--set {name}={text(value)}")
+
+
+test_every_numeric_knob = with_examples(KNOB_CASES, _knobs)
+
+
+# --- the scene format --------------------------------------------------------------------------------
+
+LIGHTS = {
+    "directional": {"type": "directional", "direction": [-0.5, -1.0, -0.3], "color": [1.0, 1.0, 1.0],
+                    "intensity": 1.0, "angle": 2.0},
+    "spot": {"type": "spot", "position": [2.0, 4.0, 1.0], "target": [0.0, 0.0, 0.0], "cone": 60.0,
+             "intensity": 20.0},
+    "rect": {"type": "rect", "position": [2.0, 4.0, 1.5], "target": [0.0, 0.0, 0.0], "up": [0.0, 1.0, 0.0],
+             "width": 1.0, "height": 1.0, "intensity": 10.0},
+    "environment": {"type": "environment", "map": "sky", "intensity": 1.0},
+}
+
+
+def scene_of(light: str) -> dict:
+    return {
+        "background": [0.05, 0.06, 0.08], "ambient": 0.1,
+        "camera": {"position": [3.0, 2.5, 3.0], "target": [0.0, 0.3, 0.0], "up": [0.0, 1.0, 0.0], "fov": 40.0},
+        "objects": [
+            {"shape": "plane", "size": [4.0, 4.0]},
+            {"shape": "box", "extents": [0.5, 0.5, 0.5], "position": [0.0, 0.3, 0.0], "rotation": [0.0, 20.0, 0.0],
+             "scale": 1.0, "albedo": [0.8, 0.5, 0.3],
+             "animation": {"kind": "bob", "axis": [0.0, 1.0, 0.0], "amplitude": 0.1, "frequency": 0.5}},
+            {"shape": "sphere", "radius": 0.3, "position": [1.0, 0.3, -0.5],
+             "animation": {"kind": "spin", "axis": [0.0, 1.0, 0.0], "speed": 30.0}},
+            {"shape": "cylinder", "radius": 0.1, "height": 1.0, "position": [-1.0, 0.5, 0.5]},
+            {"shape": "torus", "major_radius": 0.4, "minor_radius": 0.1, "position": [0.5, 1.2, 0.8]},
+        ],
+        "lights": [dict(LIGHTS[light])],
+    }
+
+
+def toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return text(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
+
+
+def toml_text(scene: dict) -> str:
+    lines = [f"{k} = {toml_value(v)}" for k, v in scene.items() if not isinstance(v, (dict, list))
+             or (isinstance(v, list) and not isinstance(v[0], dict))]
+    for key, v in scene.items():
+        if isinstance(v, dict):
+            lines += [f"[{key}]"] + [f"{k} = {toml_value(x)}" for k, x in v.items()]
+        elif isinstance(v, list) and isinstance(v[0], dict):
+            for table in v:
+                lines += [f"[[{key}]]"] + [f"{k} = {toml_value(x)}" for k, x in table.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=np.float64)
+    return v / np.linalg.norm(v)
+
+
+def _extent(obj, axis: int) -> float:
+    return float(obj.mesh.bounds[1, axis] - obj.mesh.bounds[0, axis])
+
+
+class SceneCase:
+    """One numeric key of the scene format: the light that reads it, the step that shows it,
+    where it sits, and what the loaded scene must hold for a value v (got, wanted)."""
+
+    def __init__(self, light, step, group, where, key, held):
+        self.light, self.step, self.group, self.where, self.key, self.held = light, step, group, where, key, held
+        self.field = inputs.SCENE[group][key]
+        self.number = self.field.number
+
+    def __repr__(self):
+        return f"{self.light}: {'.'.join(map(str, self.where))}.{self.key}".replace(": .", ": ")
+
+    def table_name(self) -> str:
+        """How an error line names the table: [camera], objects[1], lights[0] (a key of the top
+        table has the file's name alone)."""
+        if self.group == "camera":
+            return "[camera]"
+        return f"{self.where[0]}[{self.where[1]}]" if self.where else ""
+
+    def table(self, scene: dict) -> dict:
+        t = scene
+        for part in self.where:
+            t = t[part]
+        return t
+
+    def scene_with(self, v) -> dict:
+        scene = scene_of(self.light)
+        t = self.table(scene)
+        if isinstance(t[self.key], list):
+            t[self.key] = [v] + t[self.key][1:]  # the first number; the others stay
+        else:
+            t[self.key] = v
+        return scene
+
+
+def _obj(i):
+    return lambda s: s.objects[i]
+
+
+# (got, wanted) for the loaded scene, value x (normalised): the number, or what it made.
+SCENE_CASES = [
+    SceneCase("directional", "shadow_map", "top", (), "background", lambda s, x: (s.background[0], x)),
+    SceneCase("directional", "shadow_map", "top", (), "ambient", lambda s, x: (s.ambient, x)),
+    *[SceneCase("directional", "shadow_map", "camera", ("camera",), key,
+                lambda s, x, key=key: (getattr(s.camera, key)[0], x)) for key in ("position", "target", "up")],
+    SceneCase("directional", "shadow_map", "camera", ("camera",), "fov", lambda s, x: (s.camera.fov, x)),
+    SceneCase("directional", "shadow_map", "objects", ("objects", 0), "size", lambda s, x: (_extent(s.objects[0], 0), x)),
+    SceneCase("directional", "shadow_map", "objects", ("objects", 1), "extents", lambda s, x: (_extent(s.objects[1], 0), x)),
+    SceneCase("directional", "shadow_map", "objects", ("objects", 1), "position", lambda s, x: (s.objects[1].model[3, 0], x)),
+    SceneCase("directional", "shadow_map", "objects", ("objects", 1), "rotation",  # a turn is 360 degrees
+              lambda s, x: (s.objects[1].model[:3, :3], tf.rotate_euler_deg([math.fmod(x, 360.0), 20, 0])[:3, :3])),
+    SceneCase("directional", "shadow_map", "objects", ("objects", 1), "scale",
+              lambda s, x: (s.objects[1].model[:3, :3], (tf.scale(x) @ tf.rotate_euler_deg([0, 20, 0]))[:3, :3])),
+    SceneCase("directional", "shadow_map", "objects", ("objects", 1), "albedo", lambda s, x: (s.objects[1].albedo[0], x)),
+    SceneCase("directional", "shadow_map", "animation", ("objects", 1, "animation"), "axis",
+              lambda s, x: (s.objects[1].animation.axis, _unit([x, 1.0, 0.0]))),
+    SceneCase("directional", "shadow_map", "animation", ("objects", 1, "animation"), "amplitude",
+              lambda s, x: (s.objects[1].animation.amplitude, x)),
+    SceneCase("directional", "shadow_map", "animation", ("objects", 1, "animation"), "frequency",
+              lambda s, x: (s.objects[1].animation.frequency, x)),
+    SceneCase("directional", "shadow_map", "animation", ("objects", 2, "animation"), "speed",
+              lambda s, x: (s.objects[2].animation.speed, x)),
+    SceneCase("directional", "shadow_map", "objects", ("objects", 2), "radius",  # a uv sphere: no vertex at the poles
+              lambda s, x: (_extent(s.objects[2], 1), np.ptp(trimesh.creation.uv_sphere(x, [32, 32]).vertices[:, 1]))),
+    SceneCase("directional", "shadow_map", "objects", ("objects", 3), "height", lambda s, x: (_extent(s.objects[3], 1), x)),
+    SceneCase("directional", "shadow_map", "objects", ("objects", 4), "major_radius",
+              lambda s, x: (_extent(s.objects[4], 0), 2 * (x + 0.1))),
+    SceneCase("directional", "shadow_map", "objects", ("objects", 4), "minor_radius",
+              lambda s, x: (_extent(s.objects[4], 0), 2 * (0.4 + x))),
+    SceneCase("directional", "filter_size", "lights", ("lights", 0), "color", lambda s, x: (s.lights[0].color[0], x)),
+    SceneCase("directional", "filter_size", "lights", ("lights", 0), "intensity", lambda s, x: (s.lights[0].intensity, x)),
+    SceneCase("directional", "filter_size", "lights", ("lights", 0), "direction",
+              lambda s, x: (s.lights[0].direction, _unit([x, -1.0, -0.3]))),
+    SceneCase("directional", "filter_size", "lights", ("lights", 0), "angle", lambda s, x: (s.lights[0].angle, x)),
+    SceneCase("spot", "shadow_map", "lights", ("lights", 0), "position", lambda s, x: (s.lights[0].position[0], x)),
+    SceneCase("spot", "shadow_map", "lights", ("lights", 0), "target",
+              lambda s, x: (s.lights[0].direction, _unit(np.array([x, 0.0, 0.0]) - [2.0, 4.0, 1.0]))),
+    SceneCase("spot", "shadow_map", "lights", ("lights", 0), "cone", lambda s, x: (s.lights[0].cone, x)),
+    SceneCase("rect", "filter_size", "lights", ("lights", 0), "width", lambda s, x: (s.lights[0].width, x)),
+    SceneCase("rect", "filter_size", "lights", ("lights", 0), "height", lambda s, x: (s.lights[0].height, x)),
+    SceneCase("rect", "filter_size", "lights", ("lights", 0), "up",
+              lambda s, x: (np.dot(s.lights[0].up, _unit([x, 1.0, 0.0])) > 0, True)),
+    SceneCase("environment", "env_split", "lights", ("lights", 0), "intensity", lambda s, x: (s.lights[0].intensity, x)),
+]
+
+# Values in a key's range that another rule of the format refuses (docs/robustness.md), with
+# the words of its line: a primitive too thin for any face to keep an area; a light aimed so
+# that it lights nothing, or a point light inside the scene.
+_THIN = ("no faces", "every triangle is degenerate")
+_AIM = ("faces away from the whole scene", "inside the scene's bounds")
+OTHER_RULES = {("objects", k): _THIN for k in ("size", "extents", "radius", "height", "major_radius",
+                                               "minor_radius")}
+OTHER_RULES.update({("lights", k): _AIM for k in ("direction", "position", "target", "up")})
+
+
+@settings(max_examples=40, **SETTINGS)
+@given(case=st.sampled_from(SCENE_CASES), value=RANDOM)
+def _scene_fields(capsys, tmp_path, case, value):
+    folder = fresh_folder(tmp_path)
+    path = folder / "scene.toml"
+    path.write_text(toml_text(case.scene_with(value)))
+    out = folder / "x.png"
+    step = get_step(case.step)
+    small = ["--set", "shadow_map_size=64"] if "shadow_map_size" in step.knobs else []
+    args = ["render", "--step", case.step, "--scene", path, "--size", "16x12", "--time", "0.7", *small,
+            "--out", out, "--exr", folder / "x.exr"]
+    if not accepted(case.number, value):
+        line = refused(capsys, args, out, "scene.toml", f"'{case.key}'")
+        assert case.table_name() in line, line
+        return
+    try:
+        scene_format.load_scene(str(path))
+    except LessonError as e:  # in range, and refused by another rule of the format
+        words = [w for w in OTHER_RULES.get((case.group, case.key), ()) if w in str(e)]
+        assert words, e
+        refused(capsys, args, out, "scene.toml", case.table_name(), *words)
+        return
+    run(capsys, args, folder)
+    finite_exr(folder / "x.exr")
+    x = case.number.normal(value)
+    got, wanted = case.held(scene_format.load_scene(str(path)), x)
+    assert np.allclose(got, wanted, rtol=1e-9, atol=1e-11), (got, wanted)
+    if np.ndim(got) == 0 and wanted == 0:
+        assert positive_zero(float(got))
+
+
+test_every_numeric_field_of_the_scene_format = with_examples(SCENE_CASES, _scene_fields)
+
+
+# --- the declarations cover everything ---------------------------------------------------------------
+
+def test_every_option_of_every_command_is_declared():
+    """An option added without a declaration fails here: a number must be in inputs.COMMANDS
+    (and take its type from there), anything else in inputs.TEXT."""
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert set(sub.choices) == set(inputs.COMMANDS)
+    for command, parser in sub.choices.items():
+        numeric = {o.flag: o for o in inputs.COMMANDS[command]}
+        for action in parser._actions:
+            if action.nargs == 0:  # --help, --quick and the other switches
+                continue
+            flag = action.option_strings[0]
+            if flag in numeric:
+                assert action.type == numeric[flag].parse, (command, flag)
+            else:
+                assert flag in (*inputs.TEXT, inputs.KNOB_VALUES) and action.type is None, (command, flag)
+
+
+def test_every_numeric_key_of_the_scene_format_is_declared():
+    words = {"name", "shape", "file", "casts_shadows", "animation", "type", "map", "kind"}
+    keys = {"objects": scene_format._OBJECT_KEYS, "lights": scene_format._LIGHT_KEYS,
+            "camera": {"position", "target", "up", "fov"}, "top": {"background", "ambient"},
+            "animation": {"axis", "speed", "amplitude", "frequency"}}
+    for group, allowed in keys.items():
+        assert set(allowed) - words == set(inputs.SCENE[group]), group
+    params = {k for defaults, _ in meshes.PRIMITIVES.values() for k in defaults}
+    assert params <= set(inputs.SCENE["objects"])
+    tested = {(c.group, c.key) for c in SCENE_CASES}
+    assert tested == {(g, k) for g, fields in inputs.SCENE.items() for k in fields}
+    assert inputs.FACE_SIZE.number.hi == skies.MAX_SIZE
+
+
+@pytest.mark.parametrize("where", ["--frames", "--size", "--set kernel", "a scene"])
+def test_a_number_of_more_digits_than_python_converts(capsys, tmp_path, where):
+    """5,000 digits: int() refuses them with a ValueError of its own, which must not pass for
+    an internal error."""
+    digits = "9" * 5000
+    out = tmp_path / "x.png"
+    args = ["render", "--step", "pcf", "--size", "16x12", "--out", out]
+    if where == "a scene":
+        (tmp_path / "scene.toml").write_text(f'ambient = {digits}\n[[objects]]\nshape = "box"\n')
+        args += ["--scene", tmp_path / "scene.toml"]
+    else:
+        args += {"--frames": ["--frames", digits], "--size": ["--size", f"{digits}x3"],
+                 "--set kernel": ["--set", f"kernel={digits}"]}[where]
+    refused(capsys, args, out, where.split()[0] if where != "a scene" else "scene.toml")
+
+
+def test_the_robustness_page_lists_every_input():
+    page = (Path(__file__).parent.parent / "docs" / "robustness.md").read_text()
+    assert inputs.markdown() in page, "docs/robustness.md: paste lesson_app.inputs.markdown()"
+
+
+# --- through a subprocess ---------------------------------------------------------------------------
+
+def test_through_a_subprocess(tmp_path):
+    """The installed entry point as a user runs it: the values of the report that began this
+    (a NaN time drew the robot missing, exit 0), a negative number argparse took for an option,
+    and -0.0, which is 0."""
+    def lesson_app(*args):
+        return subprocess.run([sys.executable, "-m", "lesson_app", *map(str, args)], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=120)
+
+    for value, needle in (("nan", "--time nan: must be a number in [-1e6, 1e6] seconds"),
+                          ("-1e308", "--time -1e308: must be")):
+        proc = lesson_app("render", "--step", "shadow_map", "--time", value, "--out", "o.png")
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1 and needle in lines[0], proc.stderr
+    assert list(tmp_path.iterdir()) == []
+    proc = lesson_app("render", "--step", "shadow_map", "--scene", "contact", "--size", "16x12",
+                      "--set", "shadow_map_size=64", "--time", "-0.0", "--exr", "o.exr", "--out", "o.png")
+    assert proc.returncode == 0 and not proc.stderr, proc.stderr
+    finite_exr(tmp_path / "o.exr")
