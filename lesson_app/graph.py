@@ -54,10 +54,15 @@ class FrameGraph:
     def __init__(self, cache: bool = True):
         self.cache = cache
         self._memo: dict[str, tuple[str, dict, dict]] = {}  # light -> (signature, targets, values)
+        self._pending: dict[str, tuple] = {}  # light -> what its signature is taken from
 
     def signature(self, renderer, light, frame, passes) -> str:
         fr = frame.frusta[light.name]
-        knobs = sorted({k for p in passes for k in p.knobs_read if k in renderer.knobs.values})
+        # The knobs a pass declares, and those whose uniform u_<name> a program it ran reads:
+        # a knob a shader starts to read invalidates the output without being listed by hand.
+        read = {u for p in passes for u in renderer.pass_uniforms.get(p.name, ())}
+        knobs = sorted({k for p in passes for k in p.knobs_read if k in renderer.knobs.values}
+                       | {k for k in renderer.knobs.values if f"u_{k}" in read})
         casters = [(id(m), w.astype(np.float64)) for _, m, w in frame.caster_sets[light.name]]
         return _digest(renderer.step.id, renderer.step.basis, repr(light), fr.view, fr.proj,
                        [(k, renderer.knobs[k]) for k in knobs],
@@ -98,6 +103,8 @@ class FrameGraph:
                 why = "first frame" if memo is None else "light, knobs or casters in its frustum changed"
                 status.update({p.name: ("ran", why) for p in group})
                 self._memo[name] = (sig, None, None)
+                # Signed again once they ran: then the uniforms their programs read are known.
+                self._pending[name] = (renderer, lights[name], group)
         if not persistent:
             self._memo.clear()
         plan = [(p, *status.get(p.name, ("ran", ""))) for p in keep]
@@ -106,6 +113,9 @@ class FrameGraph:
     def remember(self, light_name: str, frame) -> None:
         """After a light's shadow passes ran: what they left for its visibility pass."""
         sig = self._memo.get(light_name, (None,))[0]
+        if light_name in self._pending:
+            renderer, light, group = self._pending.pop(light_name)
+            sig = self.signature(renderer, light, frame, group)
         targets = {k: frame.targets[k] for k in SHADOW_TARGETS if k in frame.targets}
         self._memo[light_name] = (sig, targets, dict(frame.values))
 
@@ -119,3 +129,4 @@ class FrameGraph:
 
     def forget(self) -> None:
         self._memo.clear()
+        self._pending.clear()

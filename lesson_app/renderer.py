@@ -43,6 +43,8 @@ class Renderer:
         self.geometry = Geometry(self.ctx)
         self.pool = TexturePool(self.ctx)
         self._programs: dict = {}
+        self.pass_uniforms: dict[str, set] = {}  # pass -> the uniforms its programs read, last run
+        self._using: set | None = None  # while a pass runs: the uniforms of its programs
         self._dummy = None
         self.env_cache = EnvironmentCache()
         self.graph = FrameGraph(cache)
@@ -66,6 +68,8 @@ class Renderer:
         prog = self._programs.get(key)
         if prog is None:
             prog = self._programs[key] = self.gpu.shaders.program(self.ctx, stages, defines)
+        if self._using is not None:
+            self._using.update(prog)
         return prog
 
     def compute(self, rel: str, defines: dict | None = None):
@@ -74,6 +78,8 @@ class Renderer:
         prog = self._programs.get(key)
         if prog is None:
             prog = self._programs[key] = self.gpu.shaders.compute(self.ctx, rel, defines)
+        if self._using is not None:
+            self._using.update(prog)
         return prog
 
     def reload_shaders(self) -> None:
@@ -245,8 +251,12 @@ class Renderer:
         for i, (p, status, reason) in enumerate(plan):
             light = p.name.split("[", 1)[1].rstrip("]") if "[" in p.name else None
             if status == "ran":
-                with self.gpu.timer.measure(p.name, frame.ms):
-                    p.run(frame)
+                self._using = set()
+                try:
+                    with self.gpu.timer.measure(p.name, frame.ms):
+                        p.run(frame)
+                finally:
+                    self.pass_uniforms[p.name], self._using = self._using, None
                 nxt = plan[i + 1][0] if i + 1 < len(plan) else None
                 if p.kind in SHADOW_KINDS and p.slot and (nxt is None or nxt.kind not in SHADOW_KINDS):
                     self.graph.remember(light, frame)  # the light's last shadow pass

@@ -117,3 +117,34 @@ def test_cached_frames_equal_the_full_graph(gpu, tmp_path):
         assert not any(s == "cached" for _, s, _ in full.passes)
         for key in ("rgb", "V", "A", "P", "E"):
             assert np.abs(cached.outputs[key] - full.outputs[key]).max() <= 1e-6, (step, key)
+
+
+def test_a_knob_a_shadow_shader_reads_invalidates_its_cache(gpu, monkeypatch):
+    """Which knobs invalidate a cached shadow pass comes from the uniforms its programs read, not
+    only from the pass's hand-made list: with `kernel_shape` struck from the filter pass's list,
+    changing it under the blur (whose shader reads u_kernel_shape) still re-runs the filter, and
+    the picture follows."""
+    from lesson_app.passes import filters
+    from lesson_app.renderer import Renderer
+
+    original = filters.FilterPass.__init__
+
+    def unlisted(self, renderer, light, source="basis"):
+        original(self, renderer, light, source)
+        self.knobs_read = tuple(k for k in self.knobs_read if k != "kernel_shape")
+
+    monkeypatch.setattr(filters.FilterPass, "__init__", unlisted)
+    job = headless.Job.make("csm", "contact", (64, 48), 0.0, ["filter=blur", "kernel=9"])
+    r = Renderer(headless.shared_gpu(), job.scene, job.step, job.knobs, job.size)
+    try:
+        status = lambda frame: next(s for p, s, _ in frame.ran if p.kind == "filter")
+        first = r.render(0.0)
+        v_box = first.read()["V"].copy()
+        assert status(first) == "ran" and status(r.render(0.0)) == "cached"
+        job.knobs.set("kernel_shape", "gaussian")
+        changed = r.render(0.0)
+        assert status(changed) == "ran"
+        assert np.abs(changed.read()["V"] - v_box).max() > 0.01
+        assert status(r.render(0.0)) == "cached"
+    finally:
+        r.release()
