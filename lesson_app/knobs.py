@@ -80,7 +80,7 @@ class Knob:
             else:
                 if isinstance(value, bool):
                     raise ValueError
-                v = float(value)
+                v = float(value) + 0.0  # -0.0 is 0: the same value, shown and recorded alike
                 if not math.isfinite(v):
                     raise ValueError
         except (ValueError, TypeError):

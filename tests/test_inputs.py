@@ -295,8 +295,10 @@ def _knobs(capsys, tmp_path, seen, case, value):
     if case.accepts(value):
         run(capsys, args, folder)
         finite_exr(folder / "x.exr")
-        # -0.0 arrives as it is: equal to 0 in the shader, and in a reference's record.
-        assert seen["job"].knobs[name] == case.number.normal(value)
+        # -0.0 arrives as 0, as the options' and the scene's numbers do.
+        got = seen["job"].knobs[name]
+        assert got == case.number.normal(value)
+        assert not (isinstance(got, float) and got == 0 and math.copysign(1.0, got) < 0)
     else:
         refused(capsys, args, out, f"--set {name}={text(value)}")
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import moderngl
 
-_PARKING: dict = {}
 _BYTES = {"f1": 1, "f2": 2, "f4": 4, "u1": 1, "u2": 2, "u4": 4, "i4": 4}
 
 
@@ -56,10 +55,13 @@ class TexturePool:
     def park(self) -> None:
         """Bind a framebuffer that outlives the others. moderngl re-binds the framebuffer that
         was bound when it creates a new one; if that one was released, GL_INVALID_OPERATION."""
-        parking = _PARKING.get(id(self.ctx))
-        if parking is None:  # one per context, shared by every pool, never released
-            parking = _PARKING[id(self.ctx)] = self.ctx.framebuffer([self.ctx.renderbuffer((1, 1))])
-        parking.use()
+        # One per context, shared by every pool, kept on the context itself (a table keyed by
+        # id(ctx) could hand a later context the framebuffer of a released one).
+        extra = self.ctx.extra if isinstance(self.ctx.extra, dict) else {}
+        if "parking" not in extra:
+            extra["parking"] = self.ctx.framebuffer([self.ctx.renderbuffer((1, 1))])
+            self.ctx.extra = extra
+        extra["parking"].use()
 
     def bytes(self) -> int:
         total = 0
