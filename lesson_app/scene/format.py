@@ -382,12 +382,11 @@ def _check_shadow_frusta(scene: Scene, where: str) -> None:
 
 
 def _square_view_proj(scene: Scene) -> np.ndarray:
-    """The scene camera's view-projection at an aspect of 1, as the renderer makes it. Without a
-    camera the fit keeps every box, behind the light or not, so a light that lights nothing
-    (a spot or rect light aimed away from the scene) would pass here and fail at the first
-    frame, in a line that names no file. Whether a light lights anything does not depend on
-    the picture's aspect: with no receiver in view, the fit falls back to every box in front
-    of the light."""
+    """The scene camera's view-projection at an aspect of 1, as the renderer makes it: the fit
+    here is then the first frame's, and a light it cannot aim (a spot or rect light aimed away
+    from the scene) fails now, naming the file, not at the first frame. Whether a light lights
+    anything does not depend on the picture's aspect: with no receiver in view, the fit falls
+    back to every box in front of the light."""
     from pyrr import matrix44
 
     cam, bounds = scene.camera, scene.bounds()
