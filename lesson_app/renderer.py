@@ -30,6 +30,10 @@ from lesson_app.scene.format import Scene
 from lesson_app.steps import Step
 
 
+class FrameInterrupted(Exception):
+    """A frame stopped between passes because its caller asked (Renderer.render's interrupt)."""
+
+
 # GL sampler types, for placeholders of the right kind (GL forbids two sampler types on a unit).
 _SAMPLER_2D, _SAMPLER_2D_ARRAY, _USAMPLER_2D_ARRAY, _SAMPLER_CUBE = 0x8B5E, 0x8DC1, 0x8DD7, 0x8B60
 # The passes a step may name that run once per shadow-casting light, in this order.
@@ -237,7 +241,11 @@ class Renderer:
         frame.environment = (env_light, env, split)
         return [self.effective_light(l) for l in area_lights(env_light, split, env)]
 
-    def render(self, t: float = 0.0) -> Frame:
+    def render(self, t: float = 0.0, interrupt=None) -> Frame:
+        """One frame at time t. `interrupt`, if given, is asked between passes (a step-6 frame
+        runs a pass or three per light): when it says True the frame stops there and
+        FrameInterrupted is raised, so that a window can answer a key within one pass, not one
+        frame. The graph then forgets its cache: a light's targets may be half drawn."""
         frame = Frame(t=float(t), size=self.size, instances=self.scene.instances(float(t)),
                       frusta={}, camera=self.camera())
         lights = self.frame_lights(frame)
@@ -249,6 +257,12 @@ class Renderer:
         self.ctx.viewport = (0, 0, *self.size)
         plan = self.graph.plan(self, frame, passes)
         for i, (p, status, reason) in enumerate(plan):
+            if interrupt is not None and interrupt():
+                self.graph.forget()
+                # Leave no pass's framebuffer bound: the next frame's viewport would be set on
+                # it (moderngl keeps a viewport per framebuffer) and a map drawn in a corner.
+                self.pool.park()
+                raise FrameInterrupted(f"frame at t = {t} stopped before {p.name}")
             light = p.name.split("[", 1)[1].rstrip("]") if "[" in p.name else None
             if status == "ran":
                 self._using = set()

@@ -148,3 +148,24 @@ def test_a_knob_a_shadow_shader_reads_invalidates_its_cache(gpu, monkeypatch):
         assert status(r.render(0.0)) == "cached"
     finally:
         r.release()
+
+
+def test_a_frame_can_be_interrupted_between_passes(gpu):
+    """The window asks between passes whether to stop (a key, Esc): the frame stops at once, and
+    the next full frame equals one rendered without interruption."""
+    import pytest
+
+    from lesson_app.renderer import FrameInterrupted, Renderer
+
+    job = headless.Job.make("csm", "contact", (64, 48), 0.0)
+    r = Renderer(headless.shared_gpu(), job.scene, job.step, job.knobs, job.size)
+    try:
+        asked = []
+        with pytest.raises(FrameInterrupted):
+            r.render(0.0, interrupt=lambda: asked.append(1) or len(asked) > 2)
+        assert len(asked) == 3  # two passes ran, the third was not begun
+        whole = r.render(0.0, interrupt=lambda: False).read()["V"]
+        fresh = headless.render(job).outputs["V"]
+        assert np.abs(whole - fresh).max() <= 1e-6, np.abs(whole - fresh).max()
+    finally:
+        r.release()
