@@ -214,6 +214,9 @@ def cmd_window(args) -> None:
     # The same validation as `render`, before any window opens: bad input is one line, exit 2.
     job = headless.Job.make(args.step or all_steps()[0].id, args.scene, args.size, args.time,
                             args.assignments, args.preset, args.env, args.sanitize)
+    # Every step can be opened from the window: a map that cannot be read is refused now, not
+    # when an environment step is chosen in front of the class.
+    headless.check_environment(job.scene)
     run(job, no_compute=args.no_compute)
 
 

@@ -6,6 +6,7 @@ One process may hold the window's GLX context and the headless EGL context, but 
 at once: headless renders here happen before an App opens or after it closes."""
 
 import contextlib
+import threading
 import ctypes
 import ctypes.util
 import os
@@ -143,6 +144,19 @@ def test_bad_window_input_is_exit_2_before_any_window(capsys):
     assert len(err) == 2 and "unknown step 'nope'" in err[0] and "--size big" in err[1]
 
 
+def test_an_unreadable_environment_map_is_refused_before_the_window_opens(tmp_path, monkeypatch, capsys):
+    # The window can reach the environment steps from any step: the map is read at the start.
+    opened = []
+    monkeypatch.setattr("lesson_app.window.app.run", lambda job, **kw: opened.append(job))
+    bad = tmp_path / "bad.exr"
+    bad.write_bytes(b"not an EXR file")
+    assert cli.main(["window", "--env", "nosuch"]) == 2
+    assert cli.main(["window", "--step", "shadow_map", "--env", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert opened == [] and len(err) == 2
+    assert "unknown environment map 'nosuch'" in err[0] and "bad.exr" in err[1]
+
+
 def test_no_display_is_one_line_naming_the_headless_commands(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     for args in ([], ["window", "--step", "pcf"]):
@@ -243,6 +257,54 @@ def test_split_view_shows_both_steps_either_side_of_a_draggable_divider(open_app
     assert np.array_equal(frame(app), pcf)
 
 
+def test_split_view_opens_the_comparison_of_the_step_chosen(open_app):
+    app = open_app("shadow_map")
+    s = app.session
+    frame(app)
+    press(app, glfw.KEY_2)
+    press(app, glfw.KEY_C)  # PCF is compared with what the next slide adds: CSM
+    frame(app)
+    assert (app.left.step.id, app.right.step.id) == ("pcf", "csm")
+    app._title_at = 0.0
+    frame(app)
+    assert f"2 {get_step('pcf').title} | 3 {get_step('csm').title}" in app.title
+    shown = {}
+    for number in range(1, len(STEPS) + 1):  # a step chosen in the split view brings its pair
+        press(app, getattr(glfw, f"KEY_{number}"))
+        shown[number] = (s.step.id, s.right_step.id)
+    assert shown[1] == ("shadow_map", "pcf") and shown[2] == shown[3] == ("pcf", "csm")
+    assert shown[4] == ("csm", "filter_size") and shown[6] == ("env_split", "env_shadows")
+    press(app, glfw.KEY_3)
+    press(app, glfw.KEY_RIGHT)  # from the step chosen (3), not from the left one shown (2)
+    assert (s.step.id, s.right_step.id) == ("csm", "filter_size")
+    press(app, glfw.KEY_C)  # closed: the step chosen, alone
+    assert s.step.id == "filter_size" and not s.split
+    press(app, glfw.KEY_3)
+    press(app, glfw.KEY_C)
+    assert (s.step.id, s.right_step.id) == ("pcf", "csm")
+
+
+def test_home_brings_the_scene_files_camera_back(open_app):
+    app = open_app("shadow_map")
+    home = frame(app)
+    win = app.display.window
+    app.on_cursor(win, 100, 100)
+    app.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+    app.on_cursor(win, 180, 60)
+    app.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+    app.on_scroll(win, 0, 3)
+    assert not np.array_equal(frame(app), home)
+    press(app, glfw.KEY_HOME)
+    assert app.scene.camera.position == pytest.approx(scene_file_camera())
+    assert np.array_equal(frame(app), home)
+    app.on_cursor(win, 100, 100)  # and the orbit goes on from there
+    app.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+    app.on_cursor(win, 120, 100)
+    app.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+    after = app.scene.camera.position
+    assert after[1] == pytest.approx(scene_file_camera()[1])  # a level drag: the same height
+
+
 def test_orbit_and_zoom_move_the_camera_of_the_window_only(open_app):
     app = open_app("shadow_map")
     home = frame(app)
@@ -275,6 +337,91 @@ def test_pause_freezes_the_animation(open_app):
     press(app, glfw.KEY_SPACE)
     time.sleep(0.2)
     assert not np.array_equal(frame(app), a)
+
+
+def run_for(app, seconds: float) -> float:
+    """`app.run()` (the real loop) until closed from another thread after `seconds`; returns
+    the CPU seconds the process used meanwhile (llvmpipe's threads included)."""
+    def close():
+        glfw.set_window_should_close(app.display.window, True)
+        glfw.post_empty_event()
+
+    timer = threading.Timer(seconds, close)
+    cpu = time.process_time()
+    timer.start()
+    app.run()
+    timer.join()
+    return time.process_time() - cpu
+
+
+def test_a_still_paused_view_is_not_rendered_again(open_app):
+    app = open_app("pcf", size=(160, 90), panel=True)
+    first = frame(app)
+    assert app.renders == 1
+    assert np.array_equal(frame(app), first) and app.renders == 1  # the last frame, shown again
+    assert app.still
+    assert run_for(app, 1.0) < 0.5 and app.renders == 1  # waits for input, not a busy loop
+    glfw.set_window_should_close(app.display.window, False)
+    press(app, glfw.KEY_K)  # a change renders once
+    frame(app)
+    frame(app)
+    assert app.renders == 2
+    app.on_scroll(app.display.window, 0, 1)
+    frame(app)
+    assert app.renders == 3
+    press(app, glfw.KEY_SPACE)  # playing: every frame is new
+    frame(app)
+    frame(app)
+    assert app.renders == 5
+
+
+def test_an_iconified_window_sleeps(open_app):
+    app = open_app("pcf", size=(160, 90), paused=False)
+    frame(app)
+    app.on_iconify(app.display.window, True)  # as glfw reports it (Xvfb has no window manager)
+    rendered = app.renders
+    assert run_for(app, 1.0) < 0.5 and app.renders == rendered
+    glfw.set_window_should_close(app.display.window, False)
+    app.on_iconify(app.display.window, False)
+    frame(app)
+    assert app.renders == rendered + 1
+
+
+def keys_during_the_frame(monkeypatch, app, *keys_pressed):
+    """Press `keys_pressed` from inside the frame in progress, as glfw's event poll would deliver
+    them between two passes (the first poll of a turn comes before the frame)."""
+    real = glfw.poll_events
+    calls = []
+
+    def poll():
+        real()
+        calls.append(1)
+        if len(calls) == 2:
+            for key in keys_pressed:
+                press(app, key)
+
+    monkeypatch.setattr(glfw, "poll_events", poll)
+    return calls
+
+
+def test_a_key_stops_the_frame_in_progress(open_app, monkeypatch):
+    app = open_app("env_shadows", size=(160, 90))
+    keys_during_the_frame(monkeypatch, app, glfw.KEY_ESCAPE)
+    app.step_once()
+    assert app.should_close and app.interrupted == 1 and app.renders == 0
+
+
+def test_the_frame_after_an_interrupted_one_is_complete(open_app, monkeypatch):
+    app = open_app("pcf")
+    calls = keys_during_the_frame(monkeypatch, app, glfw.KEY_K)
+    frame(app)
+    assert app.interrupted == 1 and app.renders == 0 and len(calls) == 2  # stopped at the first pass
+    after = frame(app)
+    assert app.session.knobs_of(app.session.step)["kernel"] == 9 and app.renders == 1
+    press(app, glfw.KEY_K, glfw.MOD_SHIFT)
+    frame(app)
+    press(app, glfw.KEY_K)
+    assert np.array_equal(frame(app), after)
 
 
 def test_escape_quits(open_app):
@@ -331,6 +478,13 @@ def test_panel_lists_steps_notice_every_knob_and_the_timings(open_app):
         lights = "lights:1" if "split" not in step.passes else f"lights:{app.light_counts['left']}"
         assert f"clock:{app.gpu.timer.clock}" in shown and lights in shown
         assert {f"key:{k}" for k, _ in keys.KEYS} <= shown
+        for name, knob in step.knobs.items():  # every tooltip says what the knob accepts
+            tip = app.panel.tooltips[name]
+            assert tip.startswith(knob.help) and f"default {knob.default}" in tip
+            if knob.type == "enum":
+                assert all(choice in tip for choice in knob.choices)
+            elif knob.min is not None and knob.max is not None:
+                assert f"[{knob.min:g}, {knob.max:g}]" in tip, tip
     panel = frame(app)
     press(app, glfw.KEY_H)
     hidden = frame(app)
@@ -350,6 +504,26 @@ def test_knob_shortcuts_change_the_picture_and_carry_over_to_other_steps(open_ap
     assert app.session.knobs_of(get_step("shadow_map"))["shadow_map_size"] == 256
     app.set_knob(app.session.step, "kernel", 4)  # even: refused, said in the panel
     assert "must be odd" in app.knob_error and app.session.knobs_of(app.session.step)["kernel"] == 7
+
+
+def test_a_shared_knob_keeps_a_step_s_own_default_and_defaults_restore_each(open_app):
+    app = open_app("shadow_map", panel=True)
+    s = app.session
+    sizes = lambda: {st.id: s.knobs_of(st)["shadow_map_size"] for st in STEPS if "shadow_map_size" in st.knobs}
+    own = sizes()
+    assert own["shadow_map"] == own["pcf"] == 1024 and own["csm"] == own["filter_size"] == 512
+    assert own["env_shadows"] == 256
+    app.set_knob(s.step, "shadow_map_size", 2048)  # shared with PCF, which has the same default
+    assert sizes() == {**own, "shadow_map": 2048, "pcf": 2048}
+    press(app, glfw.KEY_3)
+    app.set_knob(s.step, "shadow_map_size", 1024)  # CSM's change carries to step 4, not back
+    assert sizes() == {**own, "shadow_map": 2048, "pcf": 2048, "csm": 1024, "filter_size": 1024}
+    app.reset_knobs(s.step)
+    press(app, glfw.KEY_1)
+    app.reset_knobs(s.step)  # the "defaults" button: each step its own default again
+    assert sizes() == own
+    frame(app)
+    assert "knob:shadow_map_size" in app.panel.shown
 
 
 def test_shortcut_values_follow_the_declaration():
@@ -392,7 +566,15 @@ def test_a_broken_shader_keeps_the_window_and_the_last_good_program(open_app, gl
     path.write_text(lines[0] + "this is not glsl;\n" + "".join(lines[1:]))
     broken = frame(app)
     assert app.shader_error and f"{path.parent.name}/{path.name}:2:" in app.shader_error
-    assert np.array_equal(broken, good)  # the last good program still draws
+    # The last good program still draws; the error is a banner over the top of the view,
+    # with the panel hidden, and in the title.
+    below = slice(SIZE[1] * 2 // 3, None)
+    assert np.array_equal(broken[below], good[below])
+    assert f"banner:{app.shader_error}" in app.panel.shown
+    assert (broken[2, :, 0] > 100).all() and (broken[2, :, 1:] < 60).all()  # red, edge to edge
+    app._title_at = 0.0
+    frame(app)
+    assert "SHADER ERROR" in app.title
     press(app, glfw.KEY_H)
     frame(app)
     assert f"error:{app.shader_error}" in app.panel.shown
@@ -400,7 +582,9 @@ def test_a_broken_shader_keeps_the_window_and_the_last_good_program(open_app, gl
     frame(app)
     press(app, glfw.KEY_2)
     press(app, glfw.KEY_H)
-    assert np.array_equal(frame(app), good) and not app.should_close
+    still = frame(app)
+    assert np.array_equal(still[below], good[below]) and not app.should_close
+    assert f"banner:{app.shader_error}" in app.panel.shown
     path.write_text(source)
     assert np.array_equal(frame(app), good)
     assert app.shader_error is None
@@ -416,6 +600,12 @@ def test_r_reloads_what_the_watcher_has_not_seen_yet(open_app, glsl_copy):
     press(app, glfw.KEY_R)
     frame(app)
     assert app.shader_error and path.name in app.shader_error
+    assert any(item.startswith("note:shaders reloaded: one does not compile") for item in app.panel.shown)
+    path.write_text(path.read_text().replace("\nnot glsl either\n", ""))
+    press(app, glfw.KEY_R)  # R says so even where nothing changes on screen
+    frame(app)
+    assert app.shader_error is None
+    assert any(item.startswith("note:shaders reloaded (") for item in app.panel.shown)
 
 
 # -- no leaks -------------------------------------------------------------------------------------------------

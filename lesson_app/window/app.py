@@ -17,7 +17,7 @@ from lesson_app import images
 from lesson_app.errors import LessonError
 from lesson_app.gpu.context import wrap
 from lesson_app.gpu.shaders import ShaderError
-from lesson_app.renderer import Renderer
+from lesson_app.renderer import FrameInterrupted, Renderer
 from lesson_app.steps import all_steps
 from lesson_app.window import input as keys
 from lesson_app.window.camera import Orbit
@@ -30,6 +30,8 @@ from lesson_app.window.watch import ShaderWatcher
 
 TITLE_EVERY = 0.25  # seconds between title updates (each is a round trip to the X server)
 GRAB_PX = 6  # how near the divider a press grabs it rather than orbiting
+IDLE_WAIT = 0.25  # seconds a still view waits for input (the shader watch still runs this often)
+NOTE_SECONDS = 3.0  # how long a confirmation (shaders reloaded, screenshot written) stays up
 
 
 def _own_camera(scene):
@@ -58,6 +60,12 @@ class App:
         self._reload = self._screenshot = False
         self._drag, self._cursor = None, (0.0, 0.0)
         self._title_at = 0.0
+        self.note, self._note_until = "", 0.0  # a short confirmation over the view
+        self.renders = 0  # frames rendered (a still, paused view renders none)
+        self.interrupted = 0  # frames stopped by input
+        self.iconified = False
+        self._changed = False  # input since the frame in progress began that changes the picture
+        self._drawn = None  # what the pictures on screen were rendered from
         self.display = Display(job.size, "lesson_app", vsync=vsync)
         try:
             self.ctx = moderngl.create_context()
@@ -85,6 +93,10 @@ class App:
         glfw.set_mouse_button_callback(win, self.on_mouse_button)
         glfw.set_cursor_pos_callback(win, self.on_cursor)
         glfw.set_scroll_callback(win, self.on_scroll)
+        glfw.set_window_iconify_callback(win, self.on_iconify)
+
+    def on_iconify(self, win, iconified) -> None:
+        self.iconified = bool(iconified)
 
     def on_key(self, win, key, scancode, action, mods) -> None:
         self._imgui.keyboard_callback(win, key, scancode, action, mods)
@@ -108,6 +120,7 @@ class App:
         self._cursor = (x, y)
         if self._drag == "orbit":
             self.orbit.drag(dx, dy)
+            self._changed = True
         elif self._drag == "divider":
             self.session.divider = min(max(x / max(self.window_size[0], 1), 0.0), 1.0)
 
@@ -115,6 +128,7 @@ class App:
         self._imgui.scroll_callback(win, dx, dy)
         if not imgui.get_io().want_capture_mouse:
             self.orbit.zoom(dy)
+            self._changed = True
 
     def handle_key(self, key: int, mods: int = 0, repeat: bool = False):
         """Act on a key press; returns the action (None for a key that does nothing). Only
@@ -124,6 +138,8 @@ class App:
         kind = act[0] if act else None
         if repeat and kind not in ("step_by", "knob"):
             return None  # a held key repeats moves, never toggles
+        if kind not in (None, "screenshot", "panel"):
+            self._changed = True  # a frame in progress is for the old state: stop it
         if kind == "step" and s.by_number(act[1]) is not None:
             self.choose_step(s.by_number(act[1]))
         elif kind == "step_by":
@@ -138,6 +154,8 @@ class App:
             self._screenshot = True
         elif kind == "panel":
             s.panel = not s.panel
+        elif kind == "camera":
+            self.orbit.reset()
         elif kind == "quit":
             glfw.set_window_should_close(self.display.window, True)
         elif kind == "knob":
@@ -154,7 +172,7 @@ class App:
 
     # -- what the panel and keys change -----------------------------------------------------------
     def choose_step(self, index: int) -> None:
-        self.session.index = index
+        self.session.choose(index)
 
     def choose_right(self, index: int) -> None:
         self.session.right_index = index
@@ -192,9 +210,16 @@ class App:
         if self._reload or self.watcher.changed(self._shader_files()):
             self._reload_shaders()
         t = self.session.clock.time()
-        self._render("left", self.left, t)
-        if self.session.split:
-            self._render("right", self.right, t)
+        state = self._state(t)
+        rendering = state != self._drawn
+        if rendering:  # a still, paused view keeps the pictures it has
+            self._changed = False
+            done = self._render("left", self.left, t)
+            if done and self.session.split:
+                done = self._render("right", self.right, t)
+            # Input during the last pass (after the renderer's last question) may have changed
+            # what this picture should be: draw it again next turn.
+            self._drawn = state if done and not self._changed else None
         right = self._pictures.get("right") if self.session.split else None
         self.presenter.draw(self.size, self._pictures.get("left"), right, self.session.divider)
         self._check_gl()
@@ -209,16 +234,37 @@ class App:
         self._check_gl()
         picture = self.presenter.read(self.size) if capture else None
         glfw.swap_buffers(self.display.window)
-        self.frame_ms.add({"frame": (time.perf_counter() - start) * 1e3})
+        if rendering:  # the ms of a frame rendered, not of a still view's panel
+            self.frame_ms.add({"frame": (time.perf_counter() - start) * 1e3})
         self._update_title()
         return picture
 
     def run(self) -> None:
         while not self.should_close:
-            if 0 in self.display.framebuffer_size:  # minimised: nothing to draw
-                glfw.wait_events_timeout(0.1)
+            if self.iconified or 0 in self.display.framebuffer_size:  # minimised: sleep
+                glfw.wait_events_timeout(IDLE_WAIT)
                 continue
+            if self.still:  # nothing to render: wait for input rather than redraw the panel
+                glfw.wait_events_timeout(IDLE_WAIT)
             self.step_once()
+
+    @property
+    def still(self) -> bool:
+        """Paused, and the pictures on screen are those of the current state."""
+        return self.session.clock.paused and self._drawn == self._state(self.session.clock.time())
+
+    def _state(self, t: float):
+        """What the pictures are rendered from; the same again means the same pictures."""
+        s = self.session
+        shown = [s.step] + ([s.right_step] if s.split else [])
+        return (tuple((st.id, tuple(s.knobs_of(st).values.items())) for st in shown), t,
+                tuple(self.scene.camera.position), self.size, s.split)
+
+    def _interrupt(self) -> bool:
+        """Asked by the renderer between passes: input is handled now, and a frame that input
+        has made stale (another step, a knob, Esc, a resize) stops rather than run to its end."""
+        glfw.poll_events()
+        return self._changed or self.should_close or self.display.framebuffer_size != self.size
 
     def _follow_size(self) -> None:
         size = self.display.framebuffer_size
@@ -228,6 +274,7 @@ class App:
                 if r is not None:
                     r.size = size
             self._pictures.clear()  # their textures are re-made at the new size
+            self._drawn = None
 
     def _follow_steps(self) -> None:
         """Make the renderers show the session's steps. A step whose shader does not compile
@@ -235,6 +282,8 @@ class App:
         s = self.session
         if self.left.step.id != s.step.id:
             s.index = self._switch(self.left, s.step, s.index_of(self.left.step))
+            if not s.split:
+                s.focus = s.index
         if s.split and self.right is None:
             try:
                 self.right = Renderer(self.gpu, self.scene, s.right_step, s.knobs_of(s.right_step),
@@ -261,26 +310,43 @@ class App:
         """Recompile from the files (R, or an edit seen by the watcher). On an error each
         renderer keeps its last good programs and the panel shows the error until a reload
         compiles."""
-        self._reload = False
+        asked, self._reload, self._drawn = self._reload, False, None
         try:
             for r in (self.left, self.right):
                 if r is not None:
                     r.reload_shaders()
             self.shader_error = None
+            note = f"shaders reloaded ({len(self._shader_files())} files)"
         except ShaderError as e:
             self.shader_error = str(e)
+            note = "shaders reloaded: one does not compile (see the banner)"
+        if asked:  # R says it did something; an edit picked up shows in the picture itself
+            self.show_note(note)
 
-    def _render(self, side: str, renderer, t: float) -> None:
+    def show_note(self, text: str) -> None:
+        self.note, self._note_until = text, time.perf_counter() + NOTE_SECONDS
+
+    @property
+    def current_note(self) -> str:
+        return self.note if time.perf_counter() < self._note_until else ""
+
+    def _render(self, side: str, renderer, t: float) -> bool:
+        """Render one side; False where input stopped the frame (the last picture stays)."""
         try:
-            frame = renderer.render(t)
+            frame = renderer.render(t, interrupt=self._interrupt)
+        except FrameInterrupted:
+            self.interrupted += 1
+            return False
         except ShaderError as e:  # a program first compiled this frame: keep the last picture
             self.shader_error = str(e)
-            return
+            return True  # the same again would fail the same way, until a file changes
+        self.renders += 1
         self._pictures[side] = frame.targets["display"]  # after exposure and tone mapping
         self.timings[side].add(frame.ms)
         # The pass graph of this frame (ran, cached or skipped, and why), and its lights.
         self.graphs[side] = [(p.name, status, reason) for p, status, reason in frame.ran]
         self.light_counts[side] = len(frame.lights)
+        return True
 
     def _check_gl(self) -> None:
         """Show a pending GL error in the panel rather than let the panel's PyOpenGL calls
@@ -302,6 +368,7 @@ class App:
             self.file_error = f"screenshot not written: {e}"
             return
         self.file_error, self.last_screenshot = None, str(path)
+        self.show_note(f"wrote {path}")
 
     def _update_title(self) -> None:
         now = time.perf_counter()
@@ -313,6 +380,8 @@ class App:
         if s.split:
             shown += f" | {s.right_step.number} {s.right_step.title}"
         self.title = f"lesson_app - {shown} - {self.frame_ms.values.get('frame', 0.0):.1f} ms"
+        if self.shader_error:  # seen from the taskbar too, until a reload compiles
+            self.title = f"lesson_app - SHADER ERROR - {shown}"
         glfw.set_window_title(self.display.window, self.title)
 
     # -- the end ----------------------------------------------------------------------------------

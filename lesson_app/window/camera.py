@@ -22,6 +22,12 @@ class Orbit:
         # Angles about the world's y axis (scenes are y up): yaw from +z towards +x, pitch up.
         self.yaw = math.degrees(math.atan2(offset[0], offset[2]))
         self.pitch = math.degrees(math.asin(np.clip(offset[1] / self.distance, -1.0, 1.0)))
+        self._home = (np.array(camera.position, float), self.distance, self.yaw, self.pitch)
+
+    def reset(self) -> None:
+        """Back to the scene file's view (a lost student's first request)."""
+        position, self.distance, self.yaw, self.pitch = self._home
+        self.camera.position = position.copy()
 
     def drag(self, dx: float, dy: float) -> None:
         """Pixels moved with the button held (y down, as glfw reports): dragging right carries the

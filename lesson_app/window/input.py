@@ -13,9 +13,10 @@ from lesson_app.knobs import Knob
 KEYS = (
     ("1-9", "choose a step"),
     ("Left / Right", "previous / next step"),
-    ("C", "split view: two steps side by side (drag the divider)"),
+    ("C", "split view: the step's comparison side by side (drag the divider)"),
     ("Space", "pause / resume the animation"),
     ("drag / wheel", "orbit / zoom the camera"),
+    ("Home", "the scene file's camera again"),
     ("R", "reload the shaders (edits are also picked up by themselves)"),
     ("F12", "write screenshot-<step>-<n>.png here"),
     ("H", "hide / show this panel"),
@@ -25,7 +26,7 @@ KEYS = (
 _FIXED = {
     glfw.KEY_LEFT: ("step_by", -1), glfw.KEY_RIGHT: ("step_by", 1),
     glfw.KEY_C: ("split",), glfw.KEY_SPACE: ("pause",), glfw.KEY_R: ("reload",),
-    glfw.KEY_F12: ("screenshot",), glfw.KEY_H: ("panel",), glfw.KEY_ESCAPE: ("quit",),
+    glfw.KEY_F12: ("screenshot",), glfw.KEY_HOME: ("camera",), glfw.KEY_H: ("panel",), glfw.KEY_ESCAPE: ("quit",),
 }
 _FIXED.update({getattr(glfw, f"KEY_{n}"): ("step", n) for n in range(1, 10)})
 _FIXED.update({getattr(glfw, f"KEY_KP_{n}"): ("step", n) for n in range(1, 10)})

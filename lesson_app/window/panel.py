@@ -18,6 +18,21 @@ _CLOCKS = {"wall_finish": "wall clock around glFinish per pass (a CPU rasteriser
            "gl_timer_query": "GL timer queries (the GPU's own time)"}
 
 
+def knob_tooltip(knob: Knob) -> str:
+    """The knob's help and what it accepts, as its declaration says."""
+    if knob.type == "bool":
+        accepts = "on or off"
+    elif knob.type == "enum":
+        accepts = "one of " + ", ".join(knob.choices)
+    else:
+        lo = "-inf" if knob.min is None else f"{knob.min:g}"
+        hi = "inf" if knob.max is None else f"{knob.max:g}"
+        kind = "a power of two" if knob.pow2 else "an odd integer" if knob.odd else (
+            "an integer" if knob.type == "int" else "a number")
+        accepts = f"{kind} in [{lo}, {hi}]" + (", logarithmic" if knob.log else "")
+    return f"{knob.help}\n{accepts}; default {knob.default}"
+
+
 def knob_widget(knob: Knob, value, label: str):
     """(changed, new value) from the widget that suits the knob's declaration: a checkbox, a
     combo of the choices or of the powers of two, a slider (logarithmic where declared)."""
@@ -60,12 +75,14 @@ class Panel:
         # What the panel drew last frame, by name (steps, knobs, passes): lets a check see that
         # every knob has its widget without reading pixels.
         self.shown: list[str] = []
+        self.tooltips: dict[str, str] = {}  # knob name -> its tooltip, as drawn last frame
 
     def draw(self) -> None:
         self.shown = []
         app, s = self.app, self.app.session
         if s.split:
             self._labels()
+        self._banner()
         if not s.panel:
             return
         height = max(app.window_size[1] - 16, 200)
@@ -125,7 +142,8 @@ class Panel:
             text = (knob.label or name) + (f" [{knob.key}]" if knob.key else "")
             imgui.set_next_item_width(WIDTH * 0.5)
             changed, value = knob_widget(knob, values[name], f"{text}##{name}")
-            imgui.set_item_tooltip(knob.help)
+            tip = self.tooltips[name] = knob_tooltip(knob)
+            imgui.set_item_tooltip(tip)
             if changed:
                 self.app.set_knob(step, name, value)
             self.shown.append(f"knob:{name}")
@@ -202,6 +220,31 @@ class Panel:
         for keys, what in rows:
             imgui.text(f"{keys:<13} {what}")
             self.shown.append(f"key:{keys}")
+
+    def _banner(self) -> None:
+        """A shader error across the top of the view, over the panel, whether the panel is
+        shown or scrolled, until a reload compiles; below it, a short confirmation (shaders
+        reloaded, screenshot written) for a few seconds."""
+        app = self.app
+        draw = imgui.get_foreground_draw_list()
+        w = app.window_size[0]
+        y = 0.0
+        if app.shader_error:
+            text = app.shader_error.strip()
+            pad = 6.0
+            size = imgui.calc_text_size(text, wrap_width=w - 2 * pad)
+            draw.add_rect_filled(imgui.ImVec2(0, 0), imgui.ImVec2(w, size.y + 2 * pad),
+                                 imgui.color_convert_float4_to_u32(imgui.ImVec4(0.55, 0.05, 0.05, 0.92)))
+            draw.add_text(imgui.get_font(), imgui.get_font_size(), imgui.ImVec2(pad, pad),
+                          imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 1, 1, 1)), text,
+                          wrap_width=w - 2 * pad)
+            y = size.y + 2 * pad
+            self.shown.append(f"banner:{app.shader_error}")
+        note = app.current_note
+        if note:
+            draw.add_text(imgui.ImVec2(8, y + 8),
+                          imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 1, 0.6, 1)), note)
+            self.shown.append(f"note:{note}")
 
     def _labels(self) -> None:
         """The steps' names above the two halves of the split view."""

@@ -10,6 +10,18 @@ from lesson_app.errors import LessonError
 from lesson_app.knobs import KnobValues
 from lesson_app.steps import Step
 
+# The comparison each step of the lecture is about, (left, right): what the step adds to the one
+# before it, or for the first two what the next slide adds. A step not named here (a successor
+# added after the lecture) is compared with its neighbour.
+COMPARISONS = {
+    "shadow_map": ("shadow_map", "pcf"),
+    "pcf": ("pcf", "csm"),
+    "csm": ("pcf", "csm"),
+    "filter_size": ("csm", "filter_size"),
+    "env_split": ("env_split", "env_shadows"),
+    "env_shadows": ("env_split", "env_shadows"),
+}
+
 
 class Clock:
     """Animation time: wall-clock seconds since the start (a CPU rasteriser renders few frames
@@ -38,7 +50,8 @@ class Session:
         self.knobs = {s.id: s.knob_values() for s in self.steps}
         self.index = self.index_of(start)
         self.right_index = self.neighbour(self.index)
-        self.split = False
+        self.focus = self.index  # the step last chosen: the split view shows its comparison
+        self._split = False
         self.divider = 0.5  # where the right picture starts, as a fraction of the width
         self.panel = True
         self.clock = Clock(t, paused)
@@ -48,6 +61,39 @@ class Session:
                     self.set_knob(start, name, value)
 
     # -- steps ------------------------------------------------------------------------------------
+    @property
+    def split(self) -> bool:
+        return self._split
+
+    @split.setter
+    def split(self, on: bool) -> None:
+        """Opening the split view shows the comparison of the step last chosen; closing it
+        returns to that step alone."""
+        if on and not self._split:
+            self.index, self.right_index = self.comparison(self.focus)
+        elif not on and self._split:
+            self.index = self.focus
+        self._split = bool(on)
+
+    def choose(self, index: int) -> None:
+        """A step chosen by key or in the panel: alone, or with its comparison in the split
+        view."""
+        self.focus = index
+        if self._split:
+            self.index, self.right_index = self.comparison(index)
+        else:
+            self.index = index
+
+    def comparison(self, index: int) -> tuple[int, int]:
+        ids = COMPARISONS.get(self.steps[index].id)
+        found = [self.index_by_id(i) for i in ids] if ids else [None]
+        if None in found:
+            return index, self.neighbour(index)
+        return found[0], found[1]
+
+    def index_by_id(self, step_id: str) -> int | None:
+        return next((i for i, s in enumerate(self.steps) if s.id == step_id), None)
+
     @property
     def step(self) -> Step:
         return self.steps[self.index]
@@ -70,7 +116,7 @@ class Session:
         return next((i for i, s in enumerate(self.steps) if s.number == number), None)
 
     def step_by(self, delta: int) -> int:
-        return min(max(self.index + delta, 0), len(self.steps) - 1)
+        return min(max(self.focus + delta, 0), len(self.steps) - 1)
 
     # -- knobs ------------------------------------------------------------------------------------
     def knobs_of(self, step: Step) -> KnobValues:
@@ -78,13 +124,16 @@ class Session:
 
     def set_knob(self, step: Step, name: str, value) -> None:
         """Validate against `step`'s declaration (a LessonError says what the knob accepts),
-        then give the same value to every other step that declares the knob, where it is valid
-        there: moving from the shadow map to PCF, or looking at both side by side, compares
-        the steps under the same settings."""
+        then give the same value to every other step that declares the knob with the same
+        default, where it is valid there: moving from the shadow map to PCF, or looking at both
+        side by side, compares the steps under the same settings. A step whose own default
+        differs (CSM's 512 texels, the environment's 256 per light) has chosen its value for
+        its lesson, and keeps it until changed on that step."""
         self.knobs[step.id].set(name, value, where="knob")
         value = self.knobs[step.id][name]
+        default = step.knobs[name].default
         for other in self.steps:
-            if other.id != step.id and name in other.knobs:
+            if other.id != step.id and name in other.knobs and other.knobs[name].default == default:
                 try:
                     self.knobs[other.id].set(name, value, where="knob")
                 except LessonError:
