@@ -83,7 +83,7 @@ class FrameGraph:
         groups: dict[str, list] = {}
         for p in keep:
             if p.kind in SHADOW_KINDS:
-                groups.setdefault(p.name.split("[", 1)[1].rstrip("]"), []).append(p)
+                groups.setdefault(p.light_name, []).append(p)
         persistent = self.cache and 0 < len(groups) <= PERSISTENT_LIGHTS
         lights = {l.name: l for l in frame.lights}
         status = {}

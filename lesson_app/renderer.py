@@ -263,7 +263,7 @@ class Renderer:
                 # it (moderngl keeps a viewport per framebuffer) and a map drawn in a corner.
                 self.pool.park()
                 raise FrameInterrupted(f"frame at t = {t} stopped before {p.name}")
-            light = p.name.split("[", 1)[1].rstrip("]") if "[" in p.name else None
+            light = p.light_name
             if status == "ran":
                 self._using = set()
                 try:

@@ -27,6 +27,12 @@ class Pass:
     slot: str = ""
     # The knobs a pass's output depends on (with its inputs): what invalidates a cached output.
     knobs_read: tuple[str, ...] = ()
+    # The light a per-light pass draws for (its shadow map, its shading); not part of equality.
+    light: object = field(default=None, compare=False, repr=False)
+
+    @property
+    def light_name(self) -> str | None:
+        return self.light.name if self.light is not None else None
 
     def run(self, frame: "Frame") -> None:  # pragma: no cover - every pass overrides it
         raise NotImplementedError
