@@ -169,3 +169,23 @@ def test_a_frame_can_be_interrupted_between_passes(gpu):
         assert np.abs(whole - fresh).max() <= 1e-6, np.abs(whole - fresh).max()
     finally:
         r.release()
+
+
+def test_the_shadow_map_inset_shows_the_first_shadowed_light(gpu, tmp_path):
+    """With two shadowed lights, the debug inset reads the first one's map (the key light),
+    declared as compose's input, not whichever map the last light left behind."""
+    from lesson_app.renderer import Renderer
+
+    scene = _scene(tmp_path, TWO_LIGHTS.format(key_shadows="true"))
+    job = headless.Job.make("shadow_map", scene, (64, 48), 0.0, ["debug_view=shadow_map"])
+    r = Renderer(headless.shared_gpu(), job.scene, job.step, job.knobs, job.size)
+    try:
+        frame = r.render(0.0)
+        compose = next(p for p, _, _ in frame.ran if p.kind == "compose")
+        assert "shadow_map_inset" in compose.inputs
+        maps = {name: tex for name, (_, tex) in r.pool._textures.items() if name.startswith("shadow_map[")}
+        assert set(maps) == {"shadow_map[key]", "shadow_map[torus_spot]"}
+        assert frame.targets["shadow_map_inset"] is maps["shadow_map[key]"]
+        assert frame.targets["shadow_map"] is maps["shadow_map[torus_spot]"]  # the last light's
+    finally:
+        r.release()

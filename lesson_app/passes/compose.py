@@ -14,8 +14,10 @@ _TONEMAPS = {"none": 0, "reinhard": 1, "aces": 2}
 
 class ComposePass(Pass):
     def __init__(self, renderer):
+        # The shadow-map inset (debug_view) reads the first shadowed light's map: declared.
+        inset = ("shadow_map_inset",) if renderer.knobs.values.get("debug_view") == "shadow_map" else ()
         super().__init__("compose", "compose",
-                         ("radiance", "visibility", "gbuffer_position", "gbuffer_albedo"),
+                         ("radiance", "visibility", "gbuffer_position", "gbuffer_albedo", *inset),
                          ("color", "display"))
         self.r = renderer
 
@@ -55,7 +57,7 @@ class ComposePass(Pass):
                 frame.targets["env_borders"] = borders
         r.bind_textures(prog, frame, {"u_radiance": "radiance", "u_visibility": "visibility",
                                       "u_gbuffer_position": "gbuffer_position",
-                                      "u_gbuffer_albedo": "gbuffer_albedo", "u_shadow_map": "shadow_map",
+                                      "u_gbuffer_albedo": "gbuffer_albedo", "u_shadow_map": "shadow_map_inset",
                                       "u_env": "env", "u_env_borders": "env_borders"})
         fbo.use()
         r.geometry.fullscreen(prog)

@@ -63,3 +63,7 @@ class LightPass(Pass):
         r.geometry.fullscreen(prog)
         r.ctx.disable(moderngl.BLEND)
         frame.targets.update(zip(ACCUMULATORS, acc))
+        # The debug inset shows the first shadowed light's map (the scene's key light), not
+        # whichever light happened to run last.
+        if "shadow_map" in frame.targets and any(i.startswith("shadow_map[") for i in self.inputs):
+            frame.targets.setdefault("shadow_map_inset", frame.targets["shadow_map"])
