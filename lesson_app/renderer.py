@@ -213,14 +213,14 @@ class Renderer:
                      map=DEFAULT_MAP, name="environment")
 
     def environment(self):
-        """(map, split) for the environment steps; the split is computed once per map,
-        threshold and splitter (split.py caches it) and timed as this frame's `split` pass."""
-        from lesson_app.lights.split import split_env
+        """(light, map, split, cached) for the environment steps; the split is computed once per
+        map, threshold and splitter (lights/split.py keeps it) and timed as the `split` pass."""
+        from lesson_app.lights.split import SPLITS
 
         env_light = self.environment_light()
         env = self.env_cache.load(env_light.map, env_light.sanitize)
-        split = split_env(env, float(self.knobs["threshold"]), self.knobs["splitter"])
-        return env_light, env, split
+        split, cached = SPLITS.get(env, float(self.knobs["threshold"]), self.knobs["splitter"])
+        return env_light, env, split, cached
 
     def frame_lights(self, frame: Frame) -> list:
         """The lights this frame shades with: the scene's own (environment lights aside), or,
@@ -228,12 +228,9 @@ class Renderer:
         if not self.uses_environment:
             return [self.effective_light(l) for l in self.scene.lights if l.type != "environment"]
         from lesson_app.lights.environment import area_lights
-        from lesson_app.lights import split as split_module
 
-        before = split_module.split_env.computed
         with self.gpu.timer.measure("split", frame.ms):
-            env_light, env, split = self.environment()
-        cached = split_module.split_env.computed == before
+            env_light, env, split, cached = self.environment()
         frame.ran.append((Pass("split", "split", ("environment",), ("area_lights",)),
                           "cached" if cached else "ran",
                           f"{len(split.lights)} lights from {env.name}, t = {split.threshold}"

@@ -15,7 +15,7 @@ from lesson_app.cli import main
 from lesson_app.errors import LessonError
 from lesson_app.lights import skies, split as split_module
 from lesson_app.lights.envmap import BUILTINS, LUMINANCE, EnvMap, builtin, save_latlong_exr
-from lesson_app.lights.split import SPLITTERS, split_env, to_json
+from lesson_app.lights.split import SPLITS, SPLITTERS, split_env, to_json
 
 
 def _random_map():
@@ -169,16 +169,16 @@ def test_the_lights_give_the_maps_unshadowed_irradiance(name, splitter):
 
 def test_splits_are_cached_per_map_threshold_and_splitter():
     env = EnvMap(builtin("sky", 16).faces, "cache test")
-    before = split_env.computed
+    before = SPLITS.computed
     a = split_env(env, 0.1)
     assert split_env(env, 0.1) is a and split_env(EnvMap(env.faces, "cache test"), 0.1) is a
-    assert split_env.computed == before + 1
+    assert SPLITS.computed == before + 1
     split_env(env, 0.2)
-    assert split_env.computed == before + 2
+    assert SPLITS.computed == before + 2
     split_env(env, 0.1, "median_cut")  # reuses the cached greedy split for its light count
-    assert split_env.computed == before + 3
+    assert SPLITS.computed == before + 3
     other = EnvMap(env.faces * 2, "cache test")
-    assert split_env(other, 0.1) is not a and split_env.computed == before + 4
+    assert split_env(other, 0.1) is not a and SPLITS.computed == before + 4
 
 
 def test_the_split_of_a_64_face_cube_takes_well_under_a_second():

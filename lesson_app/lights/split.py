@@ -79,40 +79,51 @@ def check_threshold(t, label: str = "threshold") -> float:
     return t
 
 
-_CACHE: OrderedDict = OrderedDict()
-_CACHE_SIZE = 32
+class SplitCache:
+    """Splits kept per (map, threshold, splitter), the most recent 32: a split is the
+    pre-computation, done once while the map and its knobs stay, however many frames use it.
+    `computed` counts the splits actually made (what the pass graph reports as ran or cached)."""
+
+    SIZE = 32
+
+    def __init__(self):
+        self._splits: OrderedDict = OrderedDict()
+        self.computed = 0
+
+    def get(self, env: EnvMap, threshold: float, splitter: str = "greedy") -> tuple[Split, bool]:
+        """(the split, whether it came from the cache). The split is shared: not to be changed."""
+        t = check_threshold(threshold)
+        if splitter not in SPLITTERS:
+            raise LessonError(f"unknown splitter '{splitter}'{near_miss(splitter, SPLITTERS)}: "
+                              f"one of {', '.join(SPLITTERS)}")
+        key = (env.key(), t, splitter)
+        if key in self._splits:
+            self._splits.move_to_end(key)
+            return self._splits[key], True
+        faces = [_Face(env, f) for f in range(6)]
+        if splitter == "greedy":
+            rects = [(f.index, r) for f in faces for r in _greedy(f, t)]
+        else:  # median cut at the greedy split's light count
+            count = len(self.get(env, t, "greedy")[0].lights)
+            rects = _median_cut(faces, count)
+        self.computed += 1
+        lights, dark = [], []
+        for face, rect in rects:
+            light = faces[face].light(rect)
+            (lights if faces[face].has_energy(rect) else dark).append(light)
+        result = Split(env.size, t, splitter, env.energy(), lights, dark)
+        self._splits[key] = result
+        while len(self._splits) > self.SIZE:
+            self._splits.popitem(last=False)
+        return result, False
+
+
+SPLITS = SplitCache()  # the process's splits, shared by every renderer and command
 
 
 def split_env(env: EnvMap, threshold: float, splitter: str = "greedy") -> Split:
-    """The map's area lights. Cached per (map, threshold, splitter): the result is shared, not
-    to be changed; `split_env.computed` counts the splits actually computed."""
-    t = check_threshold(threshold)
-    if splitter not in SPLITTERS:
-        raise LessonError(f"unknown splitter '{splitter}'{near_miss(splitter, SPLITTERS)}: "
-                          f"one of {', '.join(SPLITTERS)}")
-    key = (env.key(), t, splitter)
-    if key in _CACHE:
-        _CACHE.move_to_end(key)
-        return _CACHE[key]
-    faces = [_Face(env, f) for f in range(6)]
-    if splitter == "greedy":
-        rects = [(f.index, r) for f in faces for r in _greedy(f, t)]
-    else:
-        count = len(split_env(env, t, "greedy").lights)
-        rects = _median_cut(faces, count)
-    split_env.computed += 1
-    lights, dark = [], []
-    for face, rect in rects:
-        light = faces[face].light(rect)
-        (lights if faces[face].has_energy(rect) else dark).append(light)
-    result = Split(env.size, t, splitter, env.energy(), lights, dark)
-    _CACHE[key] = result
-    while len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
-    return result
-
-
-split_env.computed = 0
+    """The map's area lights, from the process's cache (SPLITS)."""
+    return SPLITS.get(env, threshold, splitter)[0]
 
 
 class _Face:
