@@ -161,24 +161,25 @@ class Renderer:
         self._frusta = kept  # this frame's only: as many as there are lights
         return {light.name: kept[(repr(light), seen)] for light in lights}
 
-    def passes(self, lights: list) -> list:
+    def passes(self, lights: list) -> tuple[list, list]:
         """This frame's passes, in order: the camera's G-buffer; for each light the step's
         shadow passes (when it casts shadows: depth map, basis, filter) and its visibility and
-        shading; the composition."""
+        shading; the composition. And the passes the step names that the scene does not call
+        for, as (name, kind, why)."""
         out = [GBufferPass(self)]
-        self.skipped = []
+        skipped = []
         for i, light in enumerate(lights):
             kinds = [k for k in PER_LIGHT if k in self.step.passes] if light.casts_shadows else []
             program = self.step.program
             if not light.casts_shadows:
                 program = UNSHADOWED
-                self.skipped += [(f"{k}[{light.name}]", k, "light casts no shadows") for k in PER_LIGHT
-                                 if k in self.step.passes]
+                skipped += [(f"{k}[{light.name}]", k, "light casts no shadows") for k in PER_LIGHT
+                            if k in self.step.passes]
             elif light.hard and "basis" in kinds:
                 # A light of no extent has hard shadows: the exact binary test of step 1 is
                 # both cheaper and right, so no basis images, filters or blocker search.
-                self.skipped += [(f"{k}[{light.name}]", k, "hard light: exact binary test instead")
-                                 for k in kinds if k != "depth"]
+                skipped += [(f"{k}[{light.name}]", k, "hard light: exact binary test instead")
+                            for k in kinds if k != "depth"]
                 kinds, program = ["depth"], HARD_PROGRAM
             out += [PER_LIGHT[kind](self, light) for kind in kinds]
             reads = ("shadow_map", "basis", "sat", "filtered") if kinds else ()
@@ -186,7 +187,7 @@ class Renderer:
                                  reads=tuple(r for r in reads if r == "shadow_map" or r in kinds
                                              or (r in ("sat", "filtered") and "filter" in kinds))))
         out.append(ComposePass(self))
-        return out
+        return out, skipped
 
     def effective_light(self, light):
         """The light as this step sees it: a rect light (or a directional light with an angular
@@ -250,7 +251,7 @@ class Renderer:
         frame.lights = lights
         frame.caster_sets = {l.name: casters_in_frustum(frame.instances, frame.frusta[l.name])
                              for l in lights if l.casts_shadows}
-        passes = self.passes(lights)
+        passes, skipped = self.passes(lights)
         self.ctx.viewport = (0, 0, *self.size)
         plan = self.graph.plan(self, frame, passes)
         for i, (p, status, reason) in enumerate(plan):
@@ -274,7 +275,7 @@ class Renderer:
             elif status == "cached" and p.kind in SHADOW_KINDS:
                 self.graph.restore(light, frame)
             frame.ran.append((p, status, reason))
-        for name, kind, reason in self.skipped:
+        for name, kind, reason in skipped:
             frame.ran.append((Pass(name, kind, (), ()), "skipped", reason))
         frame.peak_bytes = self.pool.peak_bytes
         return frame
