@@ -492,6 +492,61 @@ def test_panel_lists_steps_notice_every_knob_and_the_timings(open_app):
     assert not np.array_equal(panel[:, :300], hidden[:, :300])
 
 
+def test_plus_and_minus_scale_the_panel_for_the_back_row(open_app):
+    from imgui_bundle import imgui
+
+    app = open_app("pcf", size=(640, 400), panel=True)
+    frame(app)
+    width = app.panel.rect[2]
+    press(app, glfw.KEY_EQUAL)
+    frame(app)
+    assert app.ui_scale == 1.25 and imgui.get_style().font_scale_main == 1.25
+    assert app.panel.rect[2] == pytest.approx(1.25 * width)
+    for _ in range(20):  # held: up to the largest scale, and no further
+        app.on_key(app.display.window, glfw.KEY_EQUAL, 0, glfw.REPEAT, 0)
+    frame(app)
+    assert app.ui_scale == 3.0 and app.panel.rect[2] == pytest.approx(3.0 * width)
+    for _ in range(20):
+        press(app, glfw.KEY_MINUS)
+    frame(app)
+    assert app.ui_scale == 0.75 and app.renders == 1  # the scene is not rendered again for it
+
+
+def test_the_panel_refits_when_the_window_is_resized(open_app):
+    app = open_app("pcf", size=(640, 400), panel=True)
+    frame(app)
+    assert app.panel.rect[3] == pytest.approx(400 - 16)
+    glfw.set_window_size(app.display.window, 480, 300)
+    for _ in range(50):
+        frame(app)
+        if app.window_size == (480, 300):
+            break
+    frame(app)
+    assert app.panel.rect[3] == pytest.approx(300 - 16)
+
+
+def test_a_step_change_scrolls_the_panel_to_the_step_s_notice(open_app):
+    app = open_app("pcf", size=(480, 240), panel=True)
+    win = app.display.window
+    frame(app)
+    top = app.panel.notice_y
+    if shutil.which("xdotool") is None:
+        _unavailable("xdotool is not installed (apt-get install xdotool)")
+    # The pointer over the panel (the imgui backend reads where the X server has it): the
+    # wheel scrolls the panel.
+    subprocess.run(["xdotool", "mousemove", "--window", str(glfw.get_x11_window(win)), "100", "120"],
+                   check=True, timeout=10)
+    frame(app)
+    for _ in range(10):
+        app.on_scroll(win, 0, -10)
+        frame(app)
+    assert app.panel.notice_y < 0  # the notice is above the panel's top
+    press(app, glfw.KEY_3)
+    frame(app)
+    frame(app)
+    assert 0 <= app.panel.notice_y <= top and "notice:csm" in app.panel.shown
+
+
 def test_knob_shortcuts_change_the_picture_and_carry_over_to_other_steps(open_app):
     app = open_app("pcf")
     seven = frame(app)

@@ -32,6 +32,7 @@ TITLE_EVERY = 0.25  # seconds between title updates (each is a round trip to the
 GRAB_PX = 6  # how near the divider a press grabs it rather than orbiting
 IDLE_WAIT = 0.25  # seconds a still view waits for input (the shader watch still runs this often)
 NOTE_SECONDS = 3.0  # how long a confirmation (shaders reloaded, screenshot written) stays up
+UI_SCALES = (0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.5, 3.0)  # of ImGui's 13 px font and the panel
 
 
 def _own_camera(scene):
@@ -44,7 +45,7 @@ def _own_camera(scene):
 
 class App:
     def __init__(self, job, *, no_compute: bool = False, paused: bool = False,
-                 watch_interval: float = 0.5, vsync: bool = True):
+                 watch_interval: float = 0.5, vsync: bool = True, ui_scale: float = 1.0):
         self.session = Session(all_steps(), job.step, job.knobs, job.time, paused)
         self.scene = _own_camera(job.scene)
         self.orbit = Orbit(self.scene.camera)
@@ -60,6 +61,7 @@ class App:
         self._reload = self._screenshot = False
         self._drag, self._cursor = None, (0.0, 0.0)
         self._title_at = 0.0
+        self.ui_scale = float(ui_scale)
         self.note, self._note_until = "", 0.0  # a short confirmation over the view
         self.renders = 0  # frames rendered (a still, paused view renders none)
         self.interrupted = 0  # frames stopped by input
@@ -136,9 +138,9 @@ class App:
         s = self.session
         act = keys.action(key, mods, self.shown_knobs())
         kind = act[0] if act else None
-        if repeat and kind not in ("step_by", "knob"):
+        if repeat and kind not in ("step_by", "knob", "ui_scale"):
             return None  # a held key repeats moves, never toggles
-        if kind not in (None, "screenshot", "panel"):
+        if kind not in (None, "screenshot", "panel", "ui_scale"):
             self._changed = True  # a frame in progress is for the old state: stop it
         if kind == "step" and s.by_number(act[1]) is not None:
             self.choose_step(s.by_number(act[1]))
@@ -154,6 +156,8 @@ class App:
             self._screenshot = True
         elif kind == "panel":
             s.panel = not s.panel
+        elif kind == "ui_scale":
+            self.set_ui_scale(act[1])
         elif kind == "camera":
             self.orbit.reset()
         elif kind == "quit":
@@ -164,6 +168,13 @@ class App:
             knob = step.knobs[name]
             self.set_knob(step, name, keys.cycle(knob, s.knobs_of(step)[name], direction))
         return act
+
+    def set_ui_scale(self, direction: int) -> None:
+        """The next scale up or down the list; a scale given in between goes to its neighbour."""
+        if direction > 0:
+            self.ui_scale = next((u for u in UI_SCALES if u > self.ui_scale + 1e-6), UI_SCALES[-1])
+        else:
+            self.ui_scale = next((u for u in reversed(UI_SCALES) if u < self.ui_scale - 1e-6), UI_SCALES[0])
 
     def shown_knobs(self) -> dict:
         """The knobs of the step(s) on screen: the left one's first, as its shortcuts win."""
@@ -227,6 +238,7 @@ class App:
             self._screenshot = False
             self._write_screenshot(self.presenter.read(self.size))
         self._imgui.process_inputs()
+        imgui.get_style().font_scale_main = self.ui_scale
         imgui.new_frame()
         self.panel.draw()
         imgui.render()

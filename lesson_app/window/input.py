@@ -20,13 +20,16 @@ KEYS = (
     ("R", "reload the shaders (edits are also picked up by themselves)"),
     ("F12", "write screenshot-<step>-<n>.png here"),
     ("H", "hide / show this panel"),
+    ("+ / -", "larger / smaller panel text (for the back row)"),
     ("Esc", "quit"),
 )
 
 _FIXED = {
     glfw.KEY_LEFT: ("step_by", -1), glfw.KEY_RIGHT: ("step_by", 1),
     glfw.KEY_C: ("split",), glfw.KEY_SPACE: ("pause",), glfw.KEY_R: ("reload",),
-    glfw.KEY_F12: ("screenshot",), glfw.KEY_HOME: ("camera",), glfw.KEY_H: ("panel",), glfw.KEY_ESCAPE: ("quit",),
+    glfw.KEY_F12: ("screenshot",), glfw.KEY_HOME: ("camera",), glfw.KEY_H: ("panel",),
+    glfw.KEY_EQUAL: ("ui_scale", 1), glfw.KEY_KP_ADD: ("ui_scale", 1),
+    glfw.KEY_MINUS: ("ui_scale", -1), glfw.KEY_KP_SUBTRACT: ("ui_scale", -1), glfw.KEY_ESCAPE: ("quit",),
 }
 _FIXED.update({getattr(glfw, f"KEY_{n}"): ("step", n) for n in range(1, 10)})
 _FIXED.update({getattr(glfw, f"KEY_KP_{n}"): ("step", n) for n in range(1, 10)})

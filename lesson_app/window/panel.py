@@ -76,6 +76,10 @@ class Panel:
         # every knob has its widget without reading pixels.
         self.shown: list[str] = []
         self.tooltips: dict[str, str] = {}  # knob name -> its tooltip, as drawn last frame
+        self.notice_y = 0.0  # where the step's notice was drawn, in window pixels
+        self.rect = (0.0, 0.0, 0.0, 0.0)  # the panel's x, y, width, height as drawn
+        self._fitted = None  # (window size, ui scale) the panel was last sized for
+        self._step = app.session.step.id  # the step the panel was last scrolled for
 
     def draw(self) -> None:
         self.shown = []
@@ -85,12 +89,23 @@ class Panel:
         self._banner()
         if not s.panel:
             return
-        height = max(app.window_size[1] - 16, 200)
-        imgui.set_next_window_pos(imgui.ImVec2(8, 8), imgui.Cond_.first_use_ever)
-        imgui.set_next_window_size(imgui.ImVec2(WIDTH, height), imgui.Cond_.first_use_ever)
+        # Sized to the window (and the text scale) at the start and after every resize or
+        # change of scale; moved or resized by hand in between, it stays as the lecturer left it.
+        fit = (app.window_size, app.ui_scale)
+        if fit != self._fitted:
+            self._fitted = fit
+            height = max(app.window_size[1] - 16, 100)
+            imgui.set_next_window_pos(imgui.ImVec2(8, 8))
+            imgui.set_next_window_size(imgui.ImVec2(self.width, height))
         imgui.begin("lesson_app")
+        pos, size = imgui.get_window_pos(), imgui.get_window_size()
+        self.rect = (pos.x, pos.y, size.x, size.y)
         self._errors()
         self._steps()
+        if self._step != s.step.id:  # a new step: its notice in view, wherever the panel was
+            self._step = s.step.id
+            imgui.set_scroll_here_y(0.0)
+        self.notice_y = imgui.get_cursor_screen_pos().y
         self._notice(s.step)
         self._knobs(s.step, [])
         if s.split:
@@ -101,6 +116,10 @@ class Panel:
         self._scene()
         self._keys()
         imgui.end()
+
+    @property
+    def width(self) -> float:
+        return WIDTH * self.app.ui_scale
 
     # -- sections ---------------------------------------------------------------------------------
     def _errors(self) -> None:
@@ -140,7 +159,7 @@ class Panel:
         for name in names:
             knob = step.knobs[name]
             text = (knob.label or name) + (f" [{knob.key}]" if knob.key else "")
-            imgui.set_next_item_width(WIDTH * 0.5)
+            imgui.set_next_item_width(self.width * 0.5)
             changed, value = knob_widget(knob, values[name], f"{text}##{name}")
             tip = self.tooltips[name] = knob_tooltip(knob)
             imgui.set_item_tooltip(tip)
