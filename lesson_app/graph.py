@@ -64,7 +64,7 @@ class FrameGraph:
         knobs = sorted({k for p in passes for k in p.knobs_read if k in renderer.knobs.values}
                        | {k for k in renderer.knobs.values if f"u_{k}" in read})
         casters = [(id(m), w.astype(np.float64)) for _, m, w in frame.caster_sets[light.name]]
-        return _digest(renderer.step.id, renderer.step.basis, repr(light), fr.view, fr.proj,
+        return _digest(renderer.step.id, sorted(renderer.step.shaders.items()), repr(light), fr.view, fr.proj,
                        [(k, renderer.knobs[k]) for k in knobs],
                        [c[0] for c in casters], *[c[1] for c in casters], renderer.gpu.compute,
                        [p.name for p in passes])

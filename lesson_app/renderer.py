@@ -25,7 +25,6 @@ from lesson_app.passes.depth import DepthPass
 from lesson_app.passes.gbuffer import GBufferPass
 from lesson_app.passes.light import UNSHADOWED, LightPass
 
-HARD_PROGRAM = {"vert": "common/fullscreen.vert", "frag": "01_shadow_map/visibility.frag"}
 from lesson_app.scene.format import Scene
 from lesson_app.steps import Step
 
@@ -180,7 +179,8 @@ class Renderer:
                 # both cheaper and right, so no basis images, filters or blocker search.
                 skipped += [(f"{k}[{light.name}]", k, "hard light: exact binary test instead")
                             for k in kinds if k != "depth"]
-                kinds, program = ["depth"], HARD_PROGRAM
+                kinds = ["depth"]
+                program = {"vert": "common/fullscreen.vert", "frag": self.step.shaders["exact"]}
             out += [PER_LIGHT[kind](self, light) for kind in kinds]
             reads = ("shadow_map", "basis", "sat", "filtered") if kinds else ()
             out.append(LightPass(self, light, first=(i == 0), program=program,

@@ -44,7 +44,13 @@ class Step:
     knobs: dict[str, Knob]
     presets: dict[str, Preset] = field(default_factory=dict)
     path: Path | None = None
-    basis: str = "03_csm/basis.frag"  # the basis-image shader, for steps with a `basis` pass
+    # The shaders the engine's passes run by role (ROLES), from the step's [program] or the
+    # steps it extends: the engine names no step's folder.
+    shaders: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def basis(self) -> str:
+        return self.shaders["basis"]
     summary: str = ""  # one line: what the step adds (the README's table of steps)
 
     @property
@@ -127,14 +133,36 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
             probe.set(knob, value, where=f"{where}: preset {name}:")
         presets[name] = preset
     program = dict(raw["program"])
-    basis = program.pop("basis", "03_csm/basis.frag")
-    if set(program) - {"vert", "frag"} or "frag" not in program:
-        raise LessonError(f"{where}: [program] takes vert, frag and basis")
+    shaders = _shaders(where, program, [loaded[p] for p in ([parents] if isinstance(parents, str) else parents)],
+                       raw["passes"])
     return Step(number=int(m.group(1)), id=raw["id"], title=raw["title"], slide=str(raw["slide"]),
                 notice=raw["notice"].strip(), lesson=raw.get("lesson", "").strip(),
                 program=program, passes=tuple(raw["passes"]), knobs=knobs,
-                presets=presets, path=path, basis=basis,
+                presets=presets, path=path, shaders=shaders,
                 summary=" ".join(str(raw.get("summary", "")).split()))
+
+
+# The shaders a step's frame runs besides its own visibility program, by role, and the pass of
+# the step's that needs each: a step names its own or takes those of the steps it extends.
+ROLES = {"exact": "depth", "basis": "basis", "blur": "filter", "sat_rows": "filter",
+         "sat_cols": "filter", "sat_quantise": "filter", "sat_double": "filter"}
+
+
+def _shaders(where: str, program: dict, parents: list, passes: list) -> dict[str, str]:
+    own = {role: program.pop(role) for role in list(program) if role in ROLES}
+    if set(program) - {"vert", "frag"} or "frag" not in program:
+        raise LessonError(f"{where}: [program] takes vert, frag and the roles {', '.join(ROLES)}")
+    shaders: dict[str, str] = {}
+    for parent in parents:
+        for role, rel in parent.shaders.items():
+            if shaders.setdefault(role, rel) != rel and role not in own:
+                raise LessonError(f"{where}: the steps it extends give role '{role}' different shaders")
+    shaders.update(own)
+    for role, needed_by in ROLES.items():
+        if needed_by in passes and role not in shaders and (role != "exact" or "basis" in passes):
+            raise LessonError(f"{where}: its '{needed_by}' pass needs a '{role}' shader: "
+                              f"[program] {role} = \"...\" (or a step it extends that has one)")
+    return shaders
 
 
 def _check_passes(where: str, passes) -> None:

@@ -169,3 +169,35 @@ def test_a_narrowed_enum_keeps_its_values():
                                                   if k.startswith("FILTER_")}}
     for step in all_steps():
         assert all(name.isidentifier() and name.isupper() for name in step.defines)
+
+
+def test_shaders_by_role_are_declared_or_inherited(tmp_path):
+    """The engine runs the basis, filter and exact-test shaders by role; a step names them in
+    [program] or takes them from a step it extends, and one that needs a role it lacks is
+    refused at load time."""
+    parent = BASE.format(id="a", extra="") + 'exact = "01_shadow_map/visibility.frag"\n'
+    needs = BASE.format(id="b", extra='extends = "a"').replace(
+        '"depth", "visibility"', '"depth", "basis", "visibility"')
+    with pytest.raises(LessonError, match="'basis' pass needs a 'basis' shader"):
+        _load(tmp_path, {"01_a.toml": parent, "02_b.toml": needs})
+    has = needs + 'basis = "03_csm/basis.frag"\n'
+    steps = _load(tmp_path, {"01_a.toml": parent, "02_b.toml": has})
+    assert steps[1].shaders == {"exact": "01_shadow_map/visibility.frag", "basis": "03_csm/basis.frag"}
+    with pytest.raises(LessonError, match="takes vert, frag and the roles"):
+        _load(tmp_path, {"01_a.toml": parent + 'blurr = "x.frag"\n'})
+
+
+def test_the_engine_names_no_lesson():
+    """No engine module loads a step's shader by its folder: they come by role from the step."""
+    import re
+    from pathlib import Path
+
+    import lesson_app
+
+    root = Path(lesson_app.__file__).parent
+    engine = [root / "renderer.py", root / "graph.py", *(root / "passes").glob("*.py"),
+              *(root / "gpu").glob("*.py"), *(root / "lights").glob("*.py"), *(root / "scene").glob("*.py")]
+    lesson_path = re.compile(r"[\"']\d\d_[a-z_]+/")
+    found = [f"{p.name}:{i}" for p in engine for i, line in enumerate(p.read_text().splitlines(), 1)
+             if lesson_path.search(line)]
+    assert found == []

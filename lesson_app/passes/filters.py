@@ -51,7 +51,7 @@ class FilterPass(Pass):
         size, layers = src.size[:2], src.size[2]
         tmp = r.pool.texture(self.target(f"{self.source}_blur_x"), size, 4, "f4", layers=layers)
         out = r.pool.texture(self.target(f"{self.source}_filtered"), size, 4, "f4", layers=layers)
-        prog = r.program({**_LAYERED, "frag": "03_csm/blur.frag"})
+        prog = r.program({**_LAYERED, "frag": r.step.shaders["blur"]})
         set_uniforms(prog, r.knobs.uniforms())
         for source, target, direction in ((src, tmp, (1, 0)), (tmp, out, (0, 1))):
             r.pool.framebuffer([target]).use()
@@ -68,8 +68,8 @@ class FilterPass(Pass):
         scale = sat_scale(w, h)
         table = r.pool.texture(self.target(f"{self.source}_sat"), (w, h), 4, "u4", layers=layers)
         if r.gpu.compute:
-            rows = r.compute("03_csm/sat_rows.comp")
-            cols = r.compute("03_csm/sat_cols.comp")
+            rows = r.compute(r.step.shaders["sat_rows"])
+            cols = r.compute(r.step.shaders["sat_cols"])
             src.bind_to_image(0, read=True, write=False)
             table.bind_to_image(1, read=True, write=True)
             rows["u_sat_scale"].value = scale
@@ -86,12 +86,12 @@ class FilterPass(Pass):
         r = self.r
         size = src.size[:2]
         other = r.pool.texture(self.target(f"{self.source}_sat_pong"), size, 4, "u4", layers=layers)
-        quantise = r.program({**_LAYERED, "frag": "03_csm/sat_quantise.frag"})
+        quantise = r.program({**_LAYERED, "frag": r.step.shaders["sat_quantise"]})
         r.pool.framebuffer([table]).use()
         src.use(0)
         set_uniforms(quantise, {"u_source": 0, "u_sat_scale": scale})
         r.geometry.layered(quantise, layers)
-        double = r.program({**_LAYERED, "frag": "03_csm/sat_double.frag"})
+        double = r.program({**_LAYERED, "frag": r.step.shaders["sat_double"]})
         a, b = table, other
         for axis, n in ((0, size[0]), (1, size[1])):
             step = 1
