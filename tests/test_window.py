@@ -506,23 +506,41 @@ def test_plus_and_minus_scale_the_panel_for_the_back_row(open_app):
         app.on_key(app.display.window, glfw.KEY_EQUAL, 0, glfw.REPEAT, 0)
     frame(app)
     assert app.ui_scale == 3.0 and app.panel.rect[2] == pytest.approx(3.0 * width)
+    assert app.x0 == 0 and app.left.size == (640, 400)  # no room beside it: over the view
     for _ in range(20):
         press(app, glfw.KEY_MINUS)
     frame(app)
-    assert app.ui_scale == 0.75 and app.renders == 1  # the scene is not rendered again for it
+    assert app.ui_scale == 0.75 and app.panel.rect[2] == pytest.approx(0.75 * width)
+    assert app.x0 == 270 and app.left.size == (640 - 270, 400)  # the view beside it, wider
+
+
+def test_the_view_stands_beside_the_panel_and_equals_the_headless_render(open_app):
+    size = (900, 260)
+    view = (size[0] - 360, size[1])
+    alone = headless.render(Job.make("shadow_map", "default", view, TIME, env=ENV)).srgb8()
+    app = open_app("shadow_map", size=size, panel=True)
+    shown = frame(app)
+    assert app.x0 == 360 and app.left.size == view
+    assert within_tolerance(shown[:, 360:], alone), compare(shown[:, 360:], alone)
+    press(app, glfw.KEY_C)  # the split view's halves and labels are those of the view
+    frame(app)
+    assert app.view_in_window == (360, 540)
+    press(app, glfw.KEY_C)
+    press(app, glfw.KEY_H)  # hidden: the whole window is the view
+    assert frame(app).shape[:2] == (260, 900) and app.left.size == size and app.x0 == 0
 
 
 def test_the_panel_refits_when_the_window_is_resized(open_app):
     app = open_app("pcf", size=(640, 400), panel=True)
     frame(app)
-    assert app.panel.rect[3] == pytest.approx(400 - 16)
+    assert app.panel.rect[3] == pytest.approx(400)
     glfw.set_window_size(app.display.window, 480, 300)
     for _ in range(50):
         frame(app)
         if app.window_size == (480, 300):
             break
     frame(app)
-    assert app.panel.rect[3] == pytest.approx(300 - 16)
+    assert app.panel.rect[3] == pytest.approx(300)
 
 
 def test_a_step_change_scrolls_the_panel_to_the_step_s_notice(open_app):

@@ -22,7 +22,7 @@ from lesson_app.steps import all_steps
 from lesson_app.window import input as keys
 from lesson_app.window.camera import Orbit
 from lesson_app.window.display import Display
-from lesson_app.window.panel import Panel
+from lesson_app.window.panel import WIDTH as PANEL_WIDTH, Panel
 from lesson_app.window.present import Presenter
 from lesson_app.window.session import Session
 from lesson_app.window.timings import Smoothed
@@ -72,7 +72,7 @@ class App:
         try:
             self.ctx = moderngl.create_context()
             self.gpu = wrap(self.ctx, no_compute=no_compute)
-            self.size = self.display.framebuffer_size
+            self.x0, self.size = self._view()
             self.left = Renderer(self.gpu, self.scene, self.session.step,
                                  self.session.knobs_of(self.session.step), self.size)
             self.presenter = Presenter(self.ctx)
@@ -113,7 +113,8 @@ class App:
             self._drag = None
         elif not imgui.get_io().want_capture_mouse:
             x = self._cursor[0]
-            near = abs(x - self.session.divider * self.window_size[0]) <= GRAB_PX
+            left, width = self.view_in_window
+            near = abs(x - left - self.session.divider * width) <= GRAB_PX
             self._drag = "divider" if self.session.split and near else "orbit"
 
     def on_cursor(self, win, x, y) -> None:
@@ -124,7 +125,8 @@ class App:
             self.orbit.drag(dx, dy)
             self._changed = True
         elif self._drag == "divider":
-            self.session.divider = min(max(x / max(self.window_size[0], 1), 0.0), 1.0)
+            left, width = self.view_in_window
+            self.session.divider = min(max((x - left) / max(width, 1), 0.0), 1.0)
 
     def on_scroll(self, win, dx, dy) -> None:
         self._imgui.scroll_callback(win, dx, dy)
@@ -232,11 +234,11 @@ class App:
             # what this picture should be: draw it again next turn.
             self._drawn = state if done and not self._changed else None
         right = self._pictures.get("right") if self.session.split else None
-        self.presenter.draw(self.size, self._pictures.get("left"), right, self.session.divider)
+        self.presenter.draw(self.size, self._pictures.get("left"), right, self.session.divider, self.x0)
         self._check_gl()
         if self._screenshot:
             self._screenshot = False
-            self._write_screenshot(self.presenter.read(self.size))
+            self._write_screenshot(self.presenter.read(self.size, self.x0))  # the view only
         self._imgui.process_inputs()
         imgui.get_style().font_scale_main = self.ui_scale
         imgui.new_frame()
@@ -244,7 +246,7 @@ class App:
         imgui.render()
         self._imgui.render(imgui.get_draw_data())
         self._check_gl()
-        picture = self.presenter.read(self.size) if capture else None
+        picture = self.presenter.read(self.display.framebuffer_size) if capture else None
         glfw.swap_buffers(self.display.window)
         if rendering:  # the ms of a frame rendered, not of a still view's panel
             self.frame_ms.add({"frame": (time.perf_counter() - start) * 1e3})
@@ -276,12 +278,28 @@ class App:
         """Asked by the renderer between passes: input is handled now, and a frame that input
         has made stale (another step, a knob, Esc, a resize) stops rather than run to its end."""
         glfw.poll_events()
-        return self._changed or self.should_close or self.display.framebuffer_size != self.size
+        return self._changed or self.should_close or self._view() != (self.x0, self.size)
+
+    def _view(self):
+        """Where the scene is drawn, in framebuffer pixels: (first column, size). Beside the
+        panel where the window has room for both (a view at least as wide as the panel), so
+        that the panel hides nothing; else the whole window, the panel over it."""
+        w, h = self.display.framebuffer_size
+        scale = w / max(self.window_size[0], 1)  # framebuffer pixels per window unit (HiDPI)
+        panel = round(PANEL_WIDTH * self.ui_scale * scale) if self.session.panel else 0
+        x0 = panel if w - panel >= panel else 0
+        return x0, (w - x0, h)
+
+    @property
+    def view_in_window(self) -> tuple[float, float]:
+        """The view's first column and width in window units (the mouse's and ImGui's)."""
+        scale = self.display.framebuffer_size[0] / max(self.window_size[0], 1)
+        return self.x0 / scale, self.size[0] / scale
 
     def _follow_size(self) -> None:
-        size = self.display.framebuffer_size
-        if size != self.size and 0 not in size:
-            self.size = size
+        x0, size = self._view()
+        if (x0, size) != (self.x0, self.size) and 0 not in size:
+            self.x0, self.size = x0, size
             for r in (self.left, self.right):
                 if r is not None:
                     r.size = size

@@ -78,7 +78,6 @@ class Panel:
         self.tooltips: dict[str, str] = {}  # knob name -> its tooltip, as drawn last frame
         self.notice_y = 0.0  # where the step's notice was drawn, in window pixels
         self.rect = (0.0, 0.0, 0.0, 0.0)  # the panel's x, y, width, height as drawn
-        self._fitted = None  # (window size, ui scale) the panel was last sized for
         self._step = app.session.step.id  # the step the panel was last scrolled for
 
     def draw(self) -> None:
@@ -89,15 +88,12 @@ class Panel:
         self._banner()
         if not s.panel:
             return
-        # Sized to the window (and the text scale) at the start and after every resize or
-        # change of scale; moved or resized by hand in between, it stays as the lecturer left it.
-        fit = (app.window_size, app.ui_scale)
-        if fit != self._fitted:
-            self._fitted = fit
-            height = max(app.window_size[1] - 16, 100)
-            imgui.set_next_window_pos(imgui.ImVec2(8, 8))
-            imgui.set_next_window_size(imgui.ImVec2(self.width, height))
-        imgui.begin("lesson_app")
+        # A sidebar the height of the window, as wide as the text scale asks: fitted again
+        # every frame, so a resize or a new scale never leaves it short; the view is beside it.
+        imgui.set_next_window_pos(imgui.ImVec2(0, 0))
+        imgui.set_next_window_size(imgui.ImVec2(self.width, app.window_size[1]))
+        imgui.begin("lesson_app", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize
+                    | imgui.WindowFlags_.no_collapse)
         pos, size = imgui.get_window_pos(), imgui.get_window_size()
         self.rect = (pos.x, pos.y, size.x, size.y)
         self._errors()
@@ -246,32 +242,32 @@ class Panel:
         reloaded, screenshot written) for a few seconds."""
         app = self.app
         draw = imgui.get_foreground_draw_list()
-        w = app.window_size[0]
+        x0, w = app.view_in_window
         y = 0.0
         if app.shader_error:
             text = app.shader_error.strip()
             pad = 6.0
             size = imgui.calc_text_size(text, wrap_width=w - 2 * pad)
-            draw.add_rect_filled(imgui.ImVec2(0, 0), imgui.ImVec2(w, size.y + 2 * pad),
+            draw.add_rect_filled(imgui.ImVec2(x0, 0), imgui.ImVec2(x0 + w, size.y + 2 * pad),
                                  imgui.color_convert_float4_to_u32(imgui.ImVec4(0.55, 0.05, 0.05, 0.92)))
-            draw.add_text(imgui.get_font(), imgui.get_font_size(), imgui.ImVec2(pad, pad),
+            draw.add_text(imgui.get_font(), imgui.get_font_size(), imgui.ImVec2(x0 + pad, pad),
                           imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 1, 1, 1)), text,
                           wrap_width=w - 2 * pad)
             y = size.y + 2 * pad
             self.shown.append(f"banner:{app.shader_error}")
         note = app.current_note
         if note:
-            draw.add_text(imgui.ImVec2(8, y + 8),
+            draw.add_text(imgui.ImVec2(x0 + 8, y + 8),
                           imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 1, 0.6, 1)), note)
             self.shown.append(f"note:{note}")
 
     def _labels(self) -> None:
         """The steps' names above the two halves of the split view."""
         app, s = self.app, self.app.session
-        w = app.window_size[0]
+        x0, w = app.view_in_window
         draw = imgui.get_foreground_draw_list()
         white = imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 1, 1, 1))
-        x = s.divider * w
+        x = x0 + s.divider * w
         left, right = f"{s.step.number} {s.step.id}", f"{s.right_step.number} {s.right_step.id}"
         draw.add_text(imgui.ImVec2(x - imgui.calc_text_size(left).x - 8, 8), white, left)
         draw.add_text(imgui.ImVec2(x + 8, 8), white, right)

@@ -26,6 +26,7 @@ uniform sampler2D u_left;
 uniform sampler2D u_right;
 uniform float u_divider;  // first pixel column of the right picture (the width: no split)
 uniform float u_line;     // width of the divider line in pixels (0: none)
+uniform int u_x0;         // the window column where the view starts (right of the panel)
 out vec4 out_color;
 
 // images.to_srgb8: the piecewise sRGB curve; NaN and Inf show as magenta.
@@ -34,14 +35,14 @@ vec3 to_srgb(vec3 x) {
 }
 
 void main() {
-    ivec2 p = ivec2(gl_FragCoord.xy);  // render size = framebuffer size: one texel per pixel
-    vec3 c = (gl_FragCoord.x < u_divider) ? texelFetch(u_left, p, 0).rgb : texelFetch(u_right, p, 0).rgb;
+    ivec2 p = ivec2(gl_FragCoord.xy) - ivec2(u_x0, 0);  // one texel per pixel of the view
+    vec3 c = (float(p.x) + 0.5 < u_divider) ? texelFetch(u_left, p, 0).rgb : texelFetch(u_right, p, 0).rgb;
     if (any(isnan(c)) || any(isinf(c))) {
         out_color = vec4(1.0, 0.0, 1.0, 1.0);
         return;
     }
     out_color = vec4(to_srgb(clamp(c, 0.0, 1.0)), 1.0);
-    if (u_line > 0.0 && abs(gl_FragCoord.x - u_divider) < 0.5 * u_line)
+    if (u_line > 0.0 && abs(float(p.x) + 0.5 - u_divider) < 0.5 * u_line)
         out_color = vec4(0.92, 0.92, 0.92, 1.0);
 }
 """
@@ -57,16 +58,20 @@ class Presenter:
         self.prog["u_left"].value = 0
         self.prog["u_right"].value = 1
 
-    def draw(self, size, left, right=None, divider: float = 0.5) -> None:
-        """Draw on the window's back buffer; `left` alone fills it, or `left | right` split at
-        `divider` (a fraction of the width). Nothing (no picture yet): the background grey."""
+    def draw(self, size, left, right=None, divider: float = 0.5, x0: int = 0) -> None:
+        """Draw on the window's back buffer, the view `size` from column `x0` (the panel's
+        side is cleared to the background grey); `left` alone fills the view, or `left | right`
+        split at `divider` (a fraction of the view's width). Nothing (no picture yet): grey."""
         w, h = size
         self.ctx.screen.use()
-        self.ctx.viewport = (0, 0, w, h)
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        if left is None:
+        if x0 or left is None:
+            self.ctx.viewport = (0, 0, x0 + w, h)
             self.ctx.screen.clear(0.1, 0.1, 0.1, 1.0)
+        self.ctx.viewport = (x0, 0, w, h)
+        if left is None:
             return
+        self.prog["u_x0"].value = int(x0)
         left.use(0)
         (right or left).use(1)
         split = right is not None
@@ -74,13 +79,13 @@ class Presenter:
         self.prog["u_line"].value = DIVIDER_PX if split else 0.0
         self.vao.render(moderngl.TRIANGLES, vertices=3)
 
-    def read(self, size) -> np.ndarray:
+    def read(self, size, x0: int = 0) -> np.ndarray:
         """The back buffer as uint8 RGB, top row first (like a PNG). Reading the default
         framebuffer through moderngl leaves GL_INVALID_OPERATION behind (it selects a colour
         attachment the window's framebuffer does not have, then reads GL_BACK anyway); that
         error is read off here, else the panel's PyOpenGL calls would raise it later."""
         w, h = size
-        data = self.ctx.screen.read(viewport=(0, 0, w, h), components=3, alignment=1)
+        data = self.ctx.screen.read(viewport=(x0, 0, w, h), components=3, alignment=1)
         self.ctx.error  # noqa: B018 - reading clears it
         return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1].copy()
 
