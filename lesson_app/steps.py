@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 
-from lesson_app import resources
+from lesson_app import engine_knobs, resources
 from lesson_app.errors import LessonError, near_miss
 from lesson_app.knobs import Knob, KnobValues
 from lesson_app.passes.base import STEP_PASSES
@@ -125,6 +125,10 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
             raise LessonError(f"{where}: defaults: no knob '{name}'{near_miss(name, knobs)}")
         knobs[name] = knobs[name].with_default(value)
     _check_keys(where, knobs)
+    for knob in knobs.values():
+        problem = engine_knobs.check(knob, where)
+        if problem:
+            raise LessonError(problem)
     presets = {}
     for name, table in raw.get("presets", {}).items():
         preset = Preset(name, table.get("about", ""), dict(table.get("set", {})))

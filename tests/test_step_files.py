@@ -201,3 +201,33 @@ def test_the_engine_names_no_lesson():
     found = [f"{p.name}:{i}" for p in engine for i, line in enumerate(p.read_text().splitlines(), 1)
              if lesson_path.search(line)]
     assert found == []
+
+
+def test_knobs_the_engine_reads_are_declared_as_it_reads_them(tmp_path):
+    """Engine code reads knobs by name from one table (lesson_app/engine_knobs.py); a step that
+    declares one of those names with a type or a choice the engine does not know is refused."""
+    import re
+    from pathlib import Path
+
+    import lesson_app
+    from lesson_app.engine_knobs import ENGINE_KNOBS
+
+    root = Path(lesson_app.__file__).parent
+    engine = [root / "renderer.py", root / "graph.py", *(root / "passes").glob("*.py"),
+              *(root / "reference").glob("*.py")]
+    read = re.compile(r"""knobs(?:\.values)?(?:\[|\.get\()\s*["']([A-Za-z_]+)["']|["']([A-Za-z_]+)["'] (?:not )?in [\w.]*knobs\.values""")
+    names = {a or b for p in engine for a, b in read.findall(p.read_text())}
+    assert names and names <= set(ENGINE_KNOBS), names - set(ENGINE_KNOBS)
+    enum = BASE.format(id="a", extra="") + """
+[[knobs]]
+name = "filter"
+type = "enum"
+default = "box"
+choices = ["box", "sat"]
+help = "f"
+"""
+    with pytest.raises(LessonError, match="knows no choice 'box'"):
+        _load(tmp_path, {"01_a.toml": enum})
+    typed = BASE.format(id="a", extra="") + KNOB.format(name="tonemap", key="Q")
+    with pytest.raises(LessonError, match="read by the engine .* as enum, declared int"):
+        _load(tmp_path, {"01_a.toml": typed})

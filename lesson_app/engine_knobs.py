@@ -1,0 +1,46 @@
+"""The knobs the engine itself reads by name (passes, renderer, reference), with what it expects
+of them. A step that declares one of these names must declare it so: a choice the engine does not
+know, or a number where it reads a choice, would otherwise render something silently wrong (the
+engine maps `filter = blur` to a pass; a step spelling it `box` would fall through). The step
+loader checks every step against this table; engine code reads these names and no others."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class EngineKnob:
+    type: str  # as knobs.TYPES
+    choices: tuple[str, ...] = ()  # an enum's choices the engine knows (a step may offer fewer)
+    reader: str = ""  # where the engine reads it, for the error message
+
+
+ENGINE_KNOBS = {
+    "shadow_map_size": EngineKnob("int", reader="passes/depth.py, passes/basis.py"),
+    "M": EngineKnob("int", reader="passes/basis.py"),
+    "blocker_M": EngineKnob("int", reader="passes/basis.py (its presence adds the blocker images)"),
+    "filter": EngineKnob("enum", ("blur", "sat", "mip"), "passes/filters.py"),
+    "light_size": EngineKnob("float", reader="renderer.py (its presence makes rect lights areas)"),
+    "threshold": EngineKnob("float", reader="renderer.py (the environment split)"),
+    "splitter": EngineKnob("enum", ("greedy", "median_cut"), "renderer.py (the environment split)"),
+    "debug_view": EngineKnob("enum", ("none", "shadow_map", "visibility"), "passes/compose.py"),
+    "exposure": EngineKnob("float", reader="passes/compose.py"),
+    "tonemap": EngineKnob("enum", ("none", "reinhard", "aces"), "passes/compose.py"),
+    "show_split": EngineKnob("bool", reader="passes/compose.py"),
+}
+
+
+def check(knob, where: str) -> str | None:
+    """What is wrong with a step's knob of an engine name, or None."""
+    want = ENGINE_KNOBS.get(knob.name)
+    if want is None:
+        return None
+    if knob.type != want.type:
+        return (f"{where}: knob '{knob.name}' is read by the engine ({want.reader}) as "
+                f"{want.type}, declared {knob.type}")
+    unknown = [c for c in knob.choices if c not in want.choices] if want.choices else []
+    if unknown:
+        return (f"{where}: knob '{knob.name}': the engine ({want.reader}) knows no choice "
+                f"'{unknown[0]}'; it knows {', '.join(want.choices)}")
+    return None
