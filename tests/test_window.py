@@ -30,6 +30,7 @@ from lesson_app.knobs import Knob
 from lesson_app.steps import all_steps, get_step
 from lesson_app.window import input as keys
 from lesson_app.window.app import App
+from lesson_app.window.panel import WIDTH as PANEL
 
 SIZE = (320, 180)
 TIME = 0.7
@@ -305,6 +306,20 @@ def test_home_brings_the_scene_files_camera_back(open_app):
     assert after[1] == pytest.approx(scene_file_camera()[1])  # a level drag: the same height
 
 
+def test_a_split_view_screenshot_names_its_two_steps(open_app, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    app = open_app("pcf")
+    press(app, glfw.KEY_C)
+    press(app, glfw.KEY_F12)
+    shown = frame(app)
+    written = np.asarray(Image.open(tmp_path / "screenshot-pcf_vs_csm-1.png").convert("RGB"))
+    x = SIZE[0] // 2
+    top, below = slice(0, 30), slice(30, None)
+    assert np.array_equal(written[below], shown[below])  # the picture itself, without the panel
+    white = (written[top] > 230).all(axis=-1)  # the labels, where the scene is dark sky
+    assert white[:, : x - 4].any() and white[:, x + 4:].any()
+
+
 def test_orbit_and_zoom_move_the_camera_of_the_window_only(open_app):
     app = open_app("shadow_map")
     home = frame(app)
@@ -495,7 +510,7 @@ def test_panel_lists_steps_notice_every_knob_and_the_timings(open_app):
 def test_plus_and_minus_scale_the_panel_for_the_back_row(open_app):
     from imgui_bundle import imgui
 
-    app = open_app("pcf", size=(640, 400), panel=True)
+    app = open_app("pcf", size=(720, 400), panel=True)
     frame(app)
     width = app.panel.rect[2]
     press(app, glfw.KEY_EQUAL)
@@ -506,28 +521,41 @@ def test_plus_and_minus_scale_the_panel_for_the_back_row(open_app):
         app.on_key(app.display.window, glfw.KEY_EQUAL, 0, glfw.REPEAT, 0)
     frame(app)
     assert app.ui_scale == 3.0 and app.panel.rect[2] == pytest.approx(3.0 * width)
-    assert app.x0 == 0 and app.left.size == (640, 400)  # no room beside it: over the view
+    assert app.x0 == 0 and app.left.size == (720, 400)  # no room beside it: over the view
     for _ in range(20):
         press(app, glfw.KEY_MINUS)
     frame(app)
     assert app.ui_scale == 0.75 and app.panel.rect[2] == pytest.approx(0.75 * width)
-    assert app.x0 == 270 and app.left.size == (640 - 270, 400)  # the view beside it, wider
+    x0 = round(0.75 * PANEL)
+    assert app.x0 == x0 and app.left.size == (720 - x0, 400)  # room beside it now
 
 
 def test_the_view_stands_beside_the_panel_and_equals_the_headless_render(open_app):
-    size = (900, 260)
-    view = (size[0] - 360, size[1])
+    size = (2 * PANEL + 100, 260)
+    view = (size[0] - PANEL, size[1])
     alone = headless.render(Job.make("shadow_map", "default", view, TIME, env=ENV)).srgb8()
     app = open_app("shadow_map", size=size, panel=True)
     shown = frame(app)
-    assert app.x0 == 360 and app.left.size == view
-    assert within_tolerance(shown[:, 360:], alone), compare(shown[:, 360:], alone)
+    assert app.x0 == PANEL and app.left.size == view
+    assert within_tolerance(shown[:, PANEL:], alone), compare(shown[:, PANEL:], alone)
     press(app, glfw.KEY_C)  # the split view's halves and labels are those of the view
     frame(app)
-    assert app.view_in_window == (360, 540)
+    assert app.view_in_window == (PANEL, view[0])
     press(app, glfw.KEY_C)
     press(app, glfw.KEY_H)  # hidden: the whole window is the view
-    assert frame(app).shape[:2] == (260, 900) and app.left.size == size and app.x0 == 0
+    assert frame(app).shape[:2] == (260, size[0]) and app.left.size == size and app.x0 == 0
+
+
+def test_no_text_of_the_panel_is_clipped_at_1280x720(open_app):
+    app = open_app("shadow_map", size=(1280, 720), panel=True)
+    for number in (1, 2):
+        press(app, getattr(glfw, f"KEY_{number}"))
+        frame(app)
+        assert app.panel.clipped == [] and {f"step:{s.id}" for s in STEPS} <= set(app.panel.shown)
+    press(app, glfw.KEY_EQUAL)
+    press(app, glfw.KEY_EQUAL)
+    frame(app)
+    assert app.ui_scale == 1.5 and app.panel.clipped == []
 
 
 def test_the_panel_refits_when_the_window_is_resized(open_app):

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import glfw
 import moderngl
+import numpy as np
 from imgui_bundle import imgui
 from imgui_bundle.python_backends.glfw_backend import GlfwRenderer
 
@@ -177,6 +178,10 @@ class App:
             self.ui_scale = next((u for u in UI_SCALES if u > self.ui_scale + 1e-6), UI_SCALES[-1])
         else:
             self.ui_scale = next((u for u in reversed(UI_SCALES) if u < self.ui_scale - 1e-6), UI_SCALES[0])
+
+    def split_labels(self) -> tuple[str, str]:
+        s = self.session
+        return f"{s.step.number} {s.step.id}", f"{s.right_step.number} {s.right_step.id}"
 
     def shown_knobs(self) -> dict:
         """The knobs of the step(s) on screen: the left one's first, as its shortcuts win."""
@@ -388,6 +393,8 @@ class App:
     def _write_screenshot(self, picture) -> None:
         s = self.session
         name = f"{s.step.id}_vs_{s.right_step.id}" if s.split else s.step.id
+        if s.split:  # a comparison on a slide must say which side is which, as the window does
+            picture = _labelled(picture, self.split_labels(), round(s.divider * self.size[0]))
         n = 1
         while Path(f"screenshot-{name}-{n}.png").exists():
             n += 1
@@ -430,6 +437,21 @@ class App:
             imgui.destroy_context()
             self._imgui = None
         self.display.close()
+
+
+def _labelled(picture, labels: tuple[str, str], divider: int):
+    """The split view's picture with its two steps' names along the top, either side of the
+    divider, white on a dark outline (readable on any scene)."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    image = Image.fromarray(picture)
+    draw = ImageDraw.Draw(image)
+    font = ImageFont.load_default(size=max(12, picture.shape[0] // 30))
+    left, right = labels
+    width = draw.textlength(left, font=font)
+    for x, text in ((divider - 8 - width, left), (divider + 8, right)):
+        draw.text((x, 8), text, fill=(255, 255, 255), font=font, stroke_width=2, stroke_fill=(0, 0, 0))
+    return np.asarray(image)
 
 
 def run(job, *, no_compute: bool = False) -> None:

@@ -11,7 +11,7 @@ from imgui_bundle import imgui
 from lesson_app.knobs import Knob
 from lesson_app.window.input import KEYS
 
-WIDTH = 360
+WIDTH = 440  # the longest step title, and a knob's label beside its widget, at 1280 x 720
 _ERROR = imgui.ImVec4(1.0, 0.45, 0.4, 1.0)
 _CLOCKS = {"wall_finish": "wall clock around glFinish per pass (a CPU rasteriser's timer "
                           "queries under-report)",
@@ -76,12 +76,13 @@ class Panel:
         # every knob has its widget without reading pixels.
         self.shown: list[str] = []
         self.tooltips: dict[str, str] = {}  # knob name -> its tooltip, as drawn last frame
+        self.clipped: list[str] = []  # text wider than the panel last frame (none, at 1x)
         self.notice_y = 0.0  # where the step's notice was drawn, in window pixels
         self.rect = (0.0, 0.0, 0.0, 0.0)  # the panel's x, y, width, height as drawn
         self._step = app.session.step.id  # the step the panel was last scrolled for
 
     def draw(self) -> None:
-        self.shown = []
+        self.shown, self.clipped = [], []
         app, s = self.app, self.app.session
         if s.split:
             self._labels()
@@ -134,12 +135,22 @@ class Panel:
         imgui.separator_text("Steps")
         for i, step in enumerate(s.steps):
             mark = "R " if s.split and i == s.right_index else "  "
-            if imgui.selectable(f"{mark}{step.number}  {step.title}  (slide {step.slide})##step{i}",
-                                i == s.index)[0]:
+            text = f"{mark}{step.number}  {step.title}"
+            self._fits(text)
+            if imgui.selectable(f"{text}##step{i}", i == s.index)[0]:
                 self.app.choose_step(i)
+            imgui.set_item_tooltip(f"slide {step.slide}")  # and in the notice's heading
             self.shown.append(f"step:{step.id}")
 
+    def _fits(self, text: str, beside: float = 0.0) -> None:
+        """Note text that the panel would clip (with `beside` pixels of widget next to it)."""
+        style = imgui.get_style()
+        if imgui.calc_text_size(text).x + beside + style.item_inner_spacing.x > imgui.get_content_region_avail().x:
+            self.clipped.append(text)
+
     def _notice(self, step, title: str = "What to notice") -> None:
+        title = f"{title} (slide {step.slide})"
+        self._fits(title)
         imgui.separator_text(title)
         imgui.text_wrapped(" ".join(step.notice.split()))
         self.shown.append(f"notice:{step.id}")
@@ -156,6 +167,7 @@ class Panel:
             knob = step.knobs[name]
             text = (knob.label or name) + (f" [{knob.key}]" if knob.key else "")
             imgui.set_next_item_width(self.width * 0.5)
+            self._fits(text, self.width * 0.5)
             changed, value = knob_widget(knob, values[name], f"{text}##{name}")
             tip = self.tooltips[name] = knob_tooltip(knob)
             imgui.set_item_tooltip(tip)
@@ -268,7 +280,7 @@ class Panel:
         draw = imgui.get_foreground_draw_list()
         white = imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 1, 1, 1))
         x = x0 + s.divider * w
-        left, right = f"{s.step.number} {s.step.id}", f"{s.right_step.number} {s.right_step.id}"
+        left, right = app.split_labels()
         draw.add_text(imgui.ImVec2(x - imgui.calc_text_size(left).x - 8, 8), white, left)
         draw.add_text(imgui.ImVec2(x + 8, 8), white, right)
         self.shown += [f"label:{s.step.id}", f"label:{s.right_step.id}"]
