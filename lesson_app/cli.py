@@ -110,6 +110,8 @@ def build_parser() -> argparse.ArgumentParser:
                        formatter_class=_StepsHelp)
     p.add_argument("--step", help=f"the step to open on: {STEP_IDS} (or its number, or NN_<id>; "
                                   "default the first)")
+    p.add_argument("--ui-scale", type=inputs.UI_SCALE.parse, default=1.0,
+                   help="the panel's text and width, 0.75 to 3 (keys + and - change it live)")
     _common(p)
 
     p = sub.add_parser("walkthrough", help="render every step and its presets to a folder")
@@ -217,7 +219,7 @@ def cmd_window(args) -> None:
     # Every step can be opened from the window: a map that cannot be read is refused now, not
     # when an environment step is chosen in front of the class.
     headless.check_environment(job.scene)
-    run(job, no_compute=args.no_compute)
+    run(job, no_compute=args.no_compute, ui_scale=args.ui_scale)
 
 
 def cmd_walkthrough(args) -> None:

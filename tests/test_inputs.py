@@ -129,7 +129,7 @@ def seen(monkeypatch):
     monkeypatch.setattr(headless, "render_frames", render_frames)
     monkeypatch.setattr(compare, "render_compare", render_compare)
     monkeypatch.setattr(envmap, "load_env", load_env)
-    monkeypatch.setattr("lesson_app.window.app.run", lambda job, **kw: record.update(job=job))
+    monkeypatch.setattr("lesson_app.window.app.run", lambda job, **kw: record.update(job=job, **kw))
     monkeypatch.setattr("lesson_app.walkthrough.run", lambda out, **kw: record.update(kw))
     monkeypatch.setattr("lesson_app.bench.command.run", lambda args: record.update(args=args))
     monkeypatch.setattr("lesson_app.accuracy.pictures.save_case", lambda path, *a, **kw: None)
@@ -220,7 +220,10 @@ def check_arrived(case: Case, v, folder: Path, record: dict) -> None:
             assert header["lessonApp.samples"] == str(x)
     elif c == "window":
         job = record["job"]
-        assert (job.size == size) if o.pair else (job.time == x and positive_zero(job.time))
+        if o is inputs.UI_SCALE:
+            assert record["ui_scale"] == x
+        else:
+            assert (job.size == size) if o.pair else (job.time == x and positive_zero(job.time))
     elif c == "walkthrough":
         assert record["size"] == f"{size[0]}x{size[1]}" if o.pair else \
             (record["time"] == x and positive_zero(record["time"]))

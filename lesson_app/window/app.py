@@ -454,9 +454,9 @@ def _labelled(picture, labels: tuple[str, str], divider: int):
     return np.asarray(image)
 
 
-def run(job, *, no_compute: bool = False) -> None:
+def run(job, *, no_compute: bool = False, ui_scale: float = 1.0) -> None:
     """`lesson-app window`: open, loop until Esc or the window is closed, tidy up."""
-    app = App(job, no_compute=no_compute)
+    app = App(job, no_compute=no_compute, ui_scale=ui_scale)
     try:
         app.run()
     finally:
