@@ -298,7 +298,8 @@ class App:
     @property
     def view_in_window(self) -> tuple[float, float]:
         """The view's first column and width in window units (the mouse's and ImGui's)."""
-        scale = self.display.framebuffer_size[0] / max(self.window_size[0], 1)
+        # Minimised, the framebuffer is 0 wide: keep the last view's units rather than divide by 0.
+        scale = self.display.framebuffer_size[0] / max(self.window_size[0], 1) or 1.0
         return self.x0 / scale, self.size[0] / scale
 
     def _follow_size(self) -> None:
