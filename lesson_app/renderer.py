@@ -16,7 +16,7 @@ from lesson_app.knobs import KnobValues
 from lesson_app.graph import SHADOW_KINDS, FrameGraph, casters_in_frustum
 from lesson_app.lights import frustum
 from lesson_app.lights.environment import EnvironmentCache
-from lesson_app.lights.volumes import scene_boxes
+from lesson_app.lights.volumes import bounds_of, scene_boxes
 from lesson_app.passes.base import Frame, Pass
 from lesson_app.passes.basis import BasisPass
 from lesson_app.passes.filters import FilterPass
@@ -53,8 +53,8 @@ class Renderer:
         self.graph = FrameGraph(cache)
         self.scene = scene
         self.size = tuple(size)
-        self.bounds = scene.bounds()
         self.boxes = scene_boxes(scene)  # what the light frusta are fitted to
+        self.bounds = bounds_of(self.boxes)  # Scene.bounds(), without sampling the animation again
         self._frusta: dict = {}
         self.set_step(step, knobs)
 
@@ -153,12 +153,11 @@ class Renderer:
         and the camera (the scene's boxes are fixed), kept from the last frame, since fitting
         costs about 3 ms a light in Python and a still camera changes nothing."""
         seen = camera.tobytes()
-        kept = {}
-        for light in lights:
-            key = (repr(light), seen)
-            kept[key] = self._frusta.get(key) or frustum.fit(light, self.boxes, camera)
+        keys = [(repr(light), seen) for light in lights]
+        kept = {key: self._frusta.get(key) or frustum.fit(light, self.boxes, camera)
+                for key, light in zip(keys, lights)}
         self._frusta = kept  # this frame's only: as many as there are lights
-        return {light.name: kept[(repr(light), seen)] for light in lights}
+        return {light.name: kept[key] for key, light in zip(keys, lights)}
 
     def passes(self, lights: list) -> tuple[list, list]:
         """This frame's passes, in order: the camera's G-buffer; for each light the step's

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 from lesson_app import engine_knobs, resources
@@ -47,13 +47,9 @@ class Step:
     # The shaders the engine's passes run by role (ROLES), from the step's [program] or the
     # steps it extends: the engine names no step's folder.
     shaders: dict[str, str] = field(default_factory=dict)
-
-    @property
-    def basis(self) -> str:
-        return self.shaders["basis"]
     summary: str = ""  # one line: what the step adds (the README's table of steps)
 
-    @property
+    @cached_property
     def defines(self) -> dict[str, int]:
         """Its enums' choices as GLSL names with stable values (knobs.Knob.defines), for every
         program the step's frame compiles."""

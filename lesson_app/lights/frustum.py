@@ -15,7 +15,7 @@ import numpy as np
 from pyrr import matrix44
 
 from lesson_app.errors import LessonError
-from lesson_app.lights.volumes import Box, box_corners, clip_box, clip_planes, frustum_corners
+from lesson_app.lights.volumes import Box, bounds_of, box_corners, clip_box, clip_planes, frustum_corners
 from lesson_app.scene import transforms as tf
 
 _MARGIN = 1.04  # room so the silhouette, and a kernel reaching past it, stays off the map's edge
@@ -122,9 +122,9 @@ def fit_directional(direction: np.ndarray, boxes: list[Box], camera=None) -> Lig
     """An orthographic box along the light: its window fitted to the visible receivers, its
     near plane at the nearest caster over them, its far plane at the farthest of them."""
     axis = direction / np.linalg.norm(direction)
-    every = np.concatenate([b.corners for b in boxes])
-    centre = (every.min(0) + every.max(0)) / 2
-    radius = np.linalg.norm(every.max(0) - every.min(0)) / 2
+    bounds = bounds_of(boxes)
+    centre = bounds.mean(0)
+    radius = np.linalg.norm(bounds[1] - bounds[0]) / 2
     eye = centre - axis * (radius * 2 + 1.0)  # behind everything: depths are all positive
     view = matrix44.create_look_at(eye, centre, _up_for(axis))
     recv, casters = _relevant(boxes, view, [], camera)
@@ -178,8 +178,6 @@ def fit(light, boxes, camera: np.ndarray | None = None) -> LightFrustum:
     `boxes` is the scene as volumes.scene_boxes gives it, or its bounds (2, 3)."""
     if isinstance(boxes, np.ndarray):
         boxes = [Box(box_corners(boxes), True)]
-    every = np.concatenate([b.corners for b in boxes])
-    bounds = np.array([every.min(0), every.max(0)])
     if light.type == "directional":
         return fit_directional(light.direction, boxes, camera)
     if light.type == "spot":
@@ -192,6 +190,7 @@ def fit(light, boxes, camera: np.ndarray | None = None) -> LightFrustum:
     if light.type == "point":
         # One perspective map aimed at the scene: a point light outside the scene lights it
         # from one side only.
+        bounds = bounds_of(boxes)
         centre = bounds.mean(0)
         radius = np.linalg.norm(bounds[1] - bounds[0]) / 2
         to_centre = centre - light.position

@@ -49,6 +49,12 @@ def scene_boxes(scene, times=np.linspace(0.0, 4.0, 17)) -> list[Box]:
     return out
 
 
+def bounds_of(boxes: list[Box]) -> np.ndarray:
+    """The axis-aligned box (2, 3) around the boxes."""
+    corners = np.concatenate([b.corners for b in boxes])
+    return np.array([corners.min(0), corners.max(0)])
+
+
 def _clip_polygon(poly: np.ndarray, plane: np.ndarray) -> np.ndarray:
     """Sutherland-Hodgman: the part of a convex polygon (N, 3) where n . x + d >= 0."""
     if len(poly) == 0:
@@ -100,12 +106,3 @@ def clip_planes(view_proj: np.ndarray) -> np.ndarray:
 def frustum_corners(view_proj: np.ndarray) -> np.ndarray:
     ndc = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
     return tf.apply(ndc, np.linalg.inv(view_proj))
-
-
-def visible_receivers(boxes: list[Box], view_proj: np.ndarray | None) -> np.ndarray:
-    """Points whose hull holds every surface point the camera can see (every box clipped to the
-    camera's frustum); with no camera, every box's corners."""
-    if view_proj is None:
-        return np.concatenate([b.corners for b in boxes])
-    planes, hull = clip_planes(view_proj), frustum_corners(view_proj)
-    return np.concatenate([clip_box(b.corners, planes, hull) for b in boxes]).reshape(-1, 3)

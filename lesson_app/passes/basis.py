@@ -31,7 +31,7 @@ class BasisPass(Pass):
         fbo = r.pool.framebuffer([basis])
         fbo.use()
         prog = r.program({"vert": "common/layered.vert", "geom": "common/layered.geom",
-                          "frag": r.step.basis})
+                          "frag": r.step.shaders["basis"]})
         set_uniforms(prog, r.knobs.uniforms())
         r.bind_textures(prog, frame, {"u_shadow_map": "shadow_map"})
         r.geometry.layered(prog, layers)

@@ -217,17 +217,11 @@ class Scene:
 
     def bounds(self) -> np.ndarray:
         """The scene's box over the whole animation (sampled), so that a light frustum fitted
-        to it stays still while the robot dances (no shimmering shadow edges)."""
-        times = np.linspace(0.0, 4.0, 17)
-        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-        for o in self.objects:
-            for t in (times if o.animated else [0.0]):
-                for mesh, world in o.instances(float(t)):
-                    corners = np.array([[x, y, z] for x in mesh.bounds[:, 0]
-                                        for y in mesh.bounds[:, 1] for z in mesh.bounds[:, 2]])
-                    p = tf.apply(corners, world)
-                    lo, hi = np.minimum(lo, p.min(0)), np.maximum(hi, p.max(0))
-        return np.array([lo, hi])
+        to it stays still while the robot dances (no shimmering shadow edges): the box around
+        the boxes the frusta are fitted to (lights/volumes.py)."""
+        from lesson_app.lights.volumes import bounds_of, scene_boxes
+
+        return bounds_of(scene_boxes(self))
 
     @property
     def animated(self) -> bool:
