@@ -50,53 +50,68 @@ vec4 sat_box_mean(usampler2DArray sat, int layer, ivec2 lo, ivec2 hi, float scal
 // The addresses and weights are the box's, not the layer's: computed once (sat_box) and shared
 // by every layer read over the same box (sat_box_mean_at).
 struct SatBox {
-    ivec2 at[16];  // the entries' texel coordinates, (-1, -1) where the prefix is 0 or unused
-    float wx[4];   // the bilinear weights of the entries' columns (lo, lo + 1, hi, hi + 1)
-    float wy[4];   // and rows
-    float norm;    // 1 / (scale * area): the mean in units of the fixed point's whole range
+    ivec4 x;  // the entries' columns (of lo, lo + 1, hi, hi + 1; sat_entries), -1: not read
+    ivec4 y;  // and rows
+    vec4 wx;  // the bilinear weights of those columns
+    vec4 wy;  // and rows
+    float norm;  // 1 / (scale * area): the mean in units of the fixed point's whole range
 };
 
+// The entries' columns (or rows) of a box's four edges, less one (entry i sums the texels
+// before i): -1 where that prefix is 0, or where the weight is 0 (an edge on a texel
+// boundary): those are not read.
+ivec4 sat_entries(ivec4 i, vec4 w, int size) {
+    ivec4 e = min(i, ivec4(size)) - 1;
+    return ivec4((w.x == 0.0) ? -1 : e.x, (w.y == 0.0) ? -1 : e.y,
+                 (w.z == 0.0) ? -1 : e.z, (w.w == 0.0) ? -1 : e.w);
+}
+
 SatBox sat_box(usampler2DArray sat, vec2 lo, vec2 hi, float scale) {
-    vec2 size = vec2(textureSize(sat, 0).xy);
-    lo = clamp(lo, vec2(0.0), size - 1e-3);
-    hi = clamp(hi, lo + 1e-3, size);
+    ivec2 size = textureSize(sat, 0).xy;
+    lo = clamp(lo, vec2(0.0), vec2(size) - 1e-3);
+    hi = clamp(hi, lo + 1e-3, vec2(size));
     ivec2 l0 = ivec2(floor(lo)), h0 = ivec2(floor(hi));
     vec2 fl = lo - vec2(l0), fh = hi - vec2(h0);
-    int xs[4] = int[4](l0.x, l0.x + 1, h0.x, h0.x + 1);
-    int ys[4] = int[4](l0.y, l0.y + 1, h0.y, h0.y + 1);
     SatBox b;
-    b.wx = float[4](1.0 - fl.x, fl.x, 1.0 - fh.x, fh.x);
-    b.wy = float[4](1.0 - fl.y, fl.y, 1.0 - fh.y, fh.y);
-    // An entry whose weight is 0 (a box edge on a texel boundary) is not read.
-    for (int j = 0; j < 4; ++j)
-        for (int i = 0; i < 4; ++i)
-            b.at[4 * j + i] = (b.wx[i] * b.wy[j] == 0.0) ? ivec2(-1)
-                            : ivec2(min(xs[i], int(size.x)), min(ys[j], int(size.y))) - 1;
+    b.wx = vec4(1.0 - fl.x, fl.x, 1.0 - fh.x, fh.x);
+    b.wy = vec4(1.0 - fl.y, fl.y, 1.0 - fh.y, fh.y);
+    b.x = sat_entries(ivec4(l0.x, l0.x + 1, h0.x, h0.x + 1), b.wx, size.x);
+    b.y = sat_entries(ivec4(l0.y, l0.y + 1, h0.y, h0.y + 1), b.wy, size.y);
     vec2 extent = hi - lo;
     b.norm = 1.0 / (scale * extent.x * extent.y);
     return b;
 }
 
-// The 16 whole-texel boxes, each exact in uint arithmetic before it is weighted, taken row
-// pair by row pair: R = S[row hy] - S[row ly] is a rectangle's sum too (it fits), and a box
-// is R[hx] - R[lx]; the weights are separable, w = wx[hx] wx[lx] wy[hy] wy[ly].
+uvec4 sat_entry(usampler2DArray sat, int layer, int x, int y) {
+    return (x >= 0 && y >= 0) ? texelFetch(sat, ivec3(x, y, layer), 0) : uvec4(0u);
+}
+
+// One row pair's four whole-texel boxes, weighted: R = S[row hy] - S[row ly] is a rectangle's
+// sum too (it fits), and a box is R[hx] - R[lx], exact in uint arithmetic before it is
+// weighted; the weights are separable, w = wx[hx] wx[lx] (times the rows' wy[hy] wy[ly]).
+vec4 sat_row_pair(uvec4 h0, uvec4 h1, uvec4 h2, uvec4 h3, uvec4 l0, uvec4 l1, uvec4 l2, uvec4 l3,
+                  vec4 wx) {
+    uvec4 r0 = h0 - l0, r1 = h1 - l1, r2 = h2 - l2, r3 = h3 - l3;
+    return wx[2] * wx[0] * vec4(r2 - r0) + wx[2] * wx[1] * vec4(r2 - r1)
+         + wx[3] * wx[0] * vec4(r3 - r0) + wx[3] * wx[1] * vec4(r3 - r1);
+}
+
+// The 16 entries read once each, then the box row pair by row pair. Written out, with no
+// array: on a CPU rasteriser (llvmpipe) a shader's arrays live in memory, and indexing them
+// cost more than the fetches themselves (step 4's visibility pass took 2.7x as long).
 vec4 sat_box_mean_at_range(usampler2DArray sat, int layer, SatBox b, vec2 range) {
-    uvec4 s[16];
-    for (int i = 0; i < 16; ++i) {
-        s[i] = uvec4(0u);
-        if (b.at[i].x >= 0 && b.at[i].y >= 0) s[i] = texelFetch(sat, ivec3(b.at[i], layer), 0);
-    }
-    vec4 total = vec4(0.0);
-    for (int hy = 2; hy < 4; ++hy)
-        for (int ly = 0; ly < 2; ++ly) {
-            float wr = b.wy[hy] * b.wy[ly];
-            if (wr == 0.0) continue;
-            uvec4 r0 = s[4 * hy] - s[4 * ly], r1 = s[4 * hy + 1] - s[4 * ly + 1];
-            uvec4 r2 = s[4 * hy + 2] - s[4 * ly + 2], r3 = s[4 * hy + 3] - s[4 * ly + 3];
-            vec4 row = b.wx[2] * b.wx[0] * vec4(r2 - r0) + b.wx[2] * b.wx[1] * vec4(r2 - r1)
-                     + b.wx[3] * b.wx[0] * vec4(r3 - r0) + b.wx[3] * b.wx[1] * vec4(r3 - r1);
-            total += wr * row;
-        }
+    uvec4 a0 = sat_entry(sat, layer, b.x[0], b.y[0]), a1 = sat_entry(sat, layer, b.x[1], b.y[0]);
+    uvec4 a2 = sat_entry(sat, layer, b.x[2], b.y[0]), a3 = sat_entry(sat, layer, b.x[3], b.y[0]);
+    uvec4 b0 = sat_entry(sat, layer, b.x[0], b.y[1]), b1 = sat_entry(sat, layer, b.x[1], b.y[1]);
+    uvec4 b2 = sat_entry(sat, layer, b.x[2], b.y[1]), b3 = sat_entry(sat, layer, b.x[3], b.y[1]);
+    uvec4 c0 = sat_entry(sat, layer, b.x[0], b.y[2]), c1 = sat_entry(sat, layer, b.x[1], b.y[2]);
+    uvec4 c2 = sat_entry(sat, layer, b.x[2], b.y[2]), c3 = sat_entry(sat, layer, b.x[3], b.y[2]);
+    uvec4 d0 = sat_entry(sat, layer, b.x[0], b.y[3]), d1 = sat_entry(sat, layer, b.x[1], b.y[3]);
+    uvec4 d2 = sat_entry(sat, layer, b.x[2], b.y[3]), d3 = sat_entry(sat, layer, b.x[3], b.y[3]);
+    vec4 total = b.wy[2] * b.wy[0] * sat_row_pair(c0, c1, c2, c3, a0, a1, a2, a3, b.wx)
+               + b.wy[2] * b.wy[1] * sat_row_pair(c0, c1, c2, c3, b0, b1, b2, b3, b.wx)
+               + b.wy[3] * b.wy[0] * sat_row_pair(d0, d1, d2, d3, a0, a1, a2, a3, b.wx)
+               + b.wy[3] * b.wy[1] * sat_row_pair(d0, d1, d2, d3, b0, b1, b2, b3, b.wx);
     return (range.y - range.x) * b.norm * total + range.x;
 }
 
