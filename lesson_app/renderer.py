@@ -209,7 +209,8 @@ class Renderer:
             if shadow and inset is None:
                 inset = light.name
             out.append(LightPass(self, light, first=(i == 0), program=program,
-                                 reads=tuple(sorted(reads))))
+                                 reads=tuple(sorted(reads)),
+                                 area=program is self.step.program and not light.hard))
         out.append(ComposePass(self, inset_light=inset, lit=bool(lights)))
         return out, skipped
 

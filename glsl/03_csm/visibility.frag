@@ -36,12 +36,18 @@ float visibility(Surface s) {
     // Clamped to [0, 1]: a strongly biased receiver (grazing light) could otherwise reach
     // d - z < -1, past the series' wrap, and turn dark.
     float d = clamp(c.d - u_offset / float(u_M), CSM_RECEIVER_MIN, 1.0);
-    float sum = 0.0;
+    float sum = 0.0, empty = 0.5;
+    CsmSeries series = csm_series(d, u_M, u_alpha);
     for (int layer = 0; layer < csm_layers(u_M); ++layer) {
-        sum += csm_layer_sum(d, filtered_basis(layer, c.uv, p), layer, u_M, u_alpha);
+        vec4 D = filtered_basis(layer, c.uv, p);
+        for (int j = 0; j < 2; ++j) {
+            if (2 * layer + 1 + j > u_M) break;
+            vec2 a = csm_next(series);
+            sum += csm_term(a, (j == 0) ? D.xy : D.zw);
+            empty += a.y;
+        }
     }
-    return (u_normalise == 1) ? csm_finish_normalised(sum, csm_empty(d, u_M, u_alpha), u_scale)
-                              : csm_finish(sum, u_scale);
+    return (u_normalise == 1) ? csm_finish_normalised(sum, empty, u_scale) : csm_finish(sum, u_scale);
 }
 
 #include "common/light_accumulate.glsl"

@@ -143,8 +143,13 @@ float visibility(Surface s) {
     // blocker_search() says which texels count). With none, lit but for a contact: never
     // divide by a vanishing [w * f_bar].
     BlockerSearch b = blocker_search(s, c.uv, search);
+    // The narrowest feature V can have here, for light_accumulate.glsl: with no blocker, V is
+    // lit over the whole search region; a contact's exact test is as sharp as its texels.
+    float texel = texel_world(s.position);
+    float contact_width = (v_contact < 1.0) ? float(2 * u_contact_texels + 1) * texel : 1e30;
     if (b.share < BLOCKERS_MIN) {
         g_debug = vec4(b.d, b.share, search.x, 0.0);
+        g_filter_width = min(2.0 * min(search.x, search.y) * texel, contact_width);
         return v_contact;
     }
     // 3. Similar triangles: the penumbra's width, seen on the near plane. No wider than the
@@ -160,6 +165,7 @@ float visibility(Surface s) {
     // harder near the contact, where the blocker is close to the receiver.
     if (u_sharpen > 0.0) v = pow(v, 1.0 + u_sharpen * exp(-u_sharpen_falloff * (d - b.z_avg)));
     g_debug = vec4(b.z_avg, b.share, search.x, penumbra.x);
+    g_filter_width = min((2.0 * min(penumbra.x, penumbra.y) + 1.0) * texel, contact_width);
     return min(v, v_contact);
 }
 

@@ -108,3 +108,38 @@ float csm_finish_normalised(float sum, float empty, float scale) {
 int csm_layers(int M) {
     return (M + 1) / 2;
 }
+
+// The coefficients a_k(d) of k = 1, 2, ... in turn, by rotation rather than a sine, a cosine
+// and an exponential each: c_k d1 = (2k - 1) pi d1, so each angle is the one before it turned by
+// 2 pi d1; and sigma_{k+1} / sigma_k = exp(-alpha (2k + 1) / M^2), each ratio the one before
+// times exp(-2 alpha / M^2). One sine/cosine pair and one exponential a pixel, whatever M.
+struct CsmSeries {
+    vec2 h;  // (cos c_k d1, sin c_k d1) of the next k
+    vec2 turn;  // (cos 2 pi d1, sin 2 pi d1)
+    float sigma;  // sigma_k
+    float ratio;  // sigma_{k+1} / sigma_k
+    float q;  // exp(-2 alpha / M^2)
+    float k;
+};
+
+CsmSeries csm_series(float d, int M, float alpha) {
+    float d1 = csm_receiver_depth(d), e = exp(-alpha / float(M * M));
+    CsmSeries s;
+    s.h = vec2(cos(CSM_PI * d1), sin(CSM_PI * d1));
+    s.turn = vec2(cos(2.0 * CSM_PI * d1), sin(2.0 * CSM_PI * d1));
+    s.sigma = e;
+    s.q = e * e;
+    s.ratio = e * s.q;
+    s.k = 1.0;
+    return s;
+}
+
+// a_k of the series' next k (csm_coefficients(d, k, M, alpha)), then on to k + 1.
+vec2 csm_next(inout CsmSeries s) {
+    vec2 a = s.sigma * (2.0 / (CSM_PI * (2.0 * s.k - 1.0))) * s.h;
+    s.h = vec2(s.h.x * s.turn.x - s.h.y * s.turn.y, s.h.y * s.turn.x + s.h.x * s.turn.y);
+    s.sigma *= s.ratio;
+    s.ratio *= s.q;
+    s.k += 1.0;
+    return a;
+}

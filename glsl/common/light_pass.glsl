@@ -28,6 +28,11 @@ uniform float u_slope_bias;
 
 // A step may leave per-pixel numbers here for tests and debug views (light_debug target).
 vec4 g_debug = vec4(0.0);
+// A step whose V is a filtered estimate says here how wide its filter is at the point, world
+// units: the narrowest feature its V can have there. 0 (the default): as sharp as the map. A
+// soft light's V is computed at fewer pixels only where this spans several of them
+// (light_accumulate.glsl, the knob soft_resolution).
+float g_filter_width = 0.0;
 
 const float CAP_PI = 3.14159265358979;
 

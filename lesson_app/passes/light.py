@@ -13,6 +13,13 @@ UNSHADOWED = {"vert": "common/fullscreen.vert", "frag": "common/unshadowed.frag"
 ACCUMULATORS = ("radiance", "visibility", "light_debug")
 # The most other lights a light pass is told of (light_accumulate.glsl's MAX_OTHER_LIGHTS).
 MAX_OTHER_LIGHTS = 64
+# The engine knob soft_resolution: the side of the pixel block whose soft V is computed once
+# (light_accumulate.glsl's stages).
+BLOCKS = {"full": 1, "half": 2, "quarter": 4}
+UNITS = {"u_gbuffer_position": "gbuffer_position", "u_gbuffer_normal": "gbuffer_normal",
+         "u_gbuffer_albedo": "gbuffer_albedo", "u_shadow_map": "shadow_map",
+         "u_filtered": "filtered", "u_sat": "sat"}
+SAMPLE_UNIT = 8  # the units of stage 2's samples (bind_textures counts up from 0)
 _LUMINANCE = (0.2126, 0.7152, 0.0722)
 
 
@@ -33,7 +40,8 @@ def other_lights(light, lights: list) -> dict:
 
 
 class LightPass(Pass):
-    def __init__(self, renderer, light, first: bool, program: dict, reads: tuple = ()):
+    def __init__(self, renderer, light, first: bool, program: dict, reads: tuple = (),
+                 area: bool = False):
         # `reads`: the light's shadow resources its test samples (what its shadow passes wrote);
         # after the first light, the accumulators too: each light adds into them (blending).
         super().__init__(f"visibility[{light.name}]", "visibility",
@@ -43,6 +51,9 @@ class LightPass(Pass):
         self.r, self.first, self.stages = renderer, first, program
         # A soft shadow's test (it reads filtered basis images, not the depth map alone).
         self.soft = any(name in ("sat", "filtered") for name in reads)
+        # The step's own test of a light with an extent: a soft shadow, which the knob
+        # soft_resolution may compute at fewer pixels.
+        self.area = area
 
     def run(self, frame):
         r, light = self.r, self.light
@@ -52,26 +63,74 @@ class LightPass(Pass):
         if self.first:
             fbo.clear(0.0, 0.0, 0.0, 0.0)
         r.ctx.disable(moderngl.DEPTH_TEST)
+        knobs = r.knobs_for(light)
+        block = BLOCKS[knobs.values.get("soft_resolution", "full")] if self.area else 1
+        if block > 1:
+            self._reduced(frame, acc, knobs, block)
+        else:
+            self._draw(frame, fbo, knobs, block)
+        frame.targets.update(zip(ACCUMULATORS, acc))
+
+    def _reduced(self, frame, acc, knobs, block: int) -> None:
+        """A soft light's V at one pixel of each block, then spread (light_accumulate.glsl's
+        stages): 1, the samples; 2, every pixel whose samples around it lie on its surface,
+        depth 0, the others depth 1; then stage 0's shader where the depth is 1 alone (a depth
+        test keeps the other pixels from running it at all)."""
+        r = self.r
+        samples = self._samples(frame, knobs, block)
+        fbo = r.pool.framebuffer(acc, r.pool.depth("soft_fallback", frame.size))
+        r.ctx.enable(moderngl.DEPTH_TEST)
+        try:
+            fbo.depth_mask = True
+            r.ctx.depth_func = "1"  # stage 2 writes every pixel's depth
+            self._draw(frame, fbo, knobs, block, samples, {"LIGHT_STAGE": 2})
+            fbo.depth_mask = False
+            r.ctx.depth_func = "<"  # the full-screen triangle's 0.5 passes where 1 was written
+            self._draw(frame, fbo, knobs, block)
+        finally:
+            fbo.depth_mask = True
+            r.ctx.disable(moderngl.DEPTH_TEST)
+
+    def _draw(self, frame, fbo, knobs, block: int, samples=(), defines=None) -> None:
+        r = self.r
+        fbo.use()
         r.ctx.enable(moderngl.BLEND)
         r.ctx.blend_func = moderngl.ONE, moderngl.ONE
-        prog = r.program(self.stages)
-        # What the light is (its kind, extent, axis) is its own to say (lights/types.py).
-        fr = frame.frusta[light.name]
-        uniforms = {**light.uniforms(fr), **fr.uniforms(),
-                    # Only a soft shadow's pixels are worth skipping: for a hard one (one texel read)
-                    # the test over the other lights costs more than it saves (brute force's 64
-                    # lights: 1.3 times the visibility). The renderer may turn the skip off (the
-                    # tests compare).
-                    **(other_lights(light, frame.lights) if r.skip_unreached and self.soft
-                       else {"u_other_count": 0}),
-                    **r.knobs_for(light).uniforms(),
-                    "u_sat_scale": frame.values.get("sat_scale", 1.0),
-                    "u_sat_range": frame.values.get("sat_range", (-1.0, 1.0))}
-        set_uniforms(prog, uniforms)
-        units = {"u_gbuffer_position": "gbuffer_position", "u_gbuffer_normal": "gbuffer_normal",
-                 "u_gbuffer_albedo": "gbuffer_albedo", "u_shadow_map": "shadow_map",
-                 "u_filtered": "filtered", "u_sat": "sat"}
-        r.bind_textures(prog, frame, units)
+        prog = r.program(self.stages, defines)
+        set_uniforms(prog, self._uniforms(frame, knobs, block))
+        r.bind_textures(prog, frame, UNITS)
+        for unit, (name, tex) in enumerate(zip(("u_samples", "u_sample_points"), samples), SAMPLE_UNIT):
+            tex.use(unit)
+            prog[name].value = unit
         r.geometry.fullscreen(prog)
         r.ctx.disable(moderngl.BLEND)
-        frame.targets.update(zip(ACCUMULATORS, acc))
+
+    def _samples(self, frame, knobs, block: int) -> tuple:
+        """Stage 1: the light's V at each block's sample pixel, with where that pixel is, into
+        targets 1/block of the frame's side (shared by the lights, each drawing over the last's)."""
+        r = self.r
+        size = (-(-frame.size[0] // block), -(-frame.size[1] // block))
+        out = (r.pool.texture("soft_samples", size, 4, "f4"),
+               r.pool.texture("soft_sample_points", size, 4, "f4"))
+        r.pool.framebuffer(list(out)).use()
+        prog = r.program(self.stages, {"LIGHT_STAGE": 1})
+        set_uniforms(prog, self._uniforms(frame, knobs, block))
+        r.bind_textures(prog, frame, UNITS)
+        r.geometry.fullscreen(prog)
+        return out
+
+    def _uniforms(self, frame, knobs, block: int) -> dict:
+        r, light = self.r, self.light
+        fr = frame.frusta[light.name]
+        # What the light is (its kind, extent, axis) is its own to say (lights/types.py).
+        return {**light.uniforms(fr), **fr.uniforms(),
+                # Only a soft shadow's pixels are worth skipping: for a hard one (one texel read)
+                # the test over the other lights costs more than it saves (brute force's 64
+                # lights: 1.3 times the visibility). The renderer may turn the skip off (the
+                # tests compare).
+                **(other_lights(light, frame.lights) if r.skip_unreached and self.soft
+                   else {"u_other_count": 0}),
+                **knobs.uniforms(),
+                "u_sat_scale": frame.values.get("sat_scale", 1.0),
+                "u_sat_range": frame.values.get("sat_range", (-1.0, 1.0)),
+                "u_block": block}
