@@ -54,7 +54,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", help="one of the step's named knob sets")
     p.add_argument("--no-compute", action="store_true",
                    help="use the fragment-shader paths even where compute shaders exist")
-    p.add_argument("--env", help="environment map: a built-in name (sky, studio, white, sun) or an EXR file")
+    p.add_argument("--env", help="environment map: a built-in name (stage, sky, studio, white, sun) or an EXR file")
     p.add_argument("--sanitize", action="store_true",
                    help="replace NaN and Inf texels of the environment map with 0 (a warning, not an error)")
 
@@ -121,7 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=inputs.SIZE.parse, default="640x360")
     p.add_argument("--time", type=inputs.TIME.parse, default=0.7)
     p.add_argument("--no-compute", action="store_true")
-    p.add_argument("--env", help="environment map for the environment steps (default: studio)")
+    p.add_argument("--env", help="environment map for the environment steps (default: stage)")
 
     import importlib
 

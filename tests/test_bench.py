@@ -171,20 +171,24 @@ def test_ratios_and_targets_on_made_up_rows():
             _row("pcf", 60.0, 0.3, kernel=65, shadow_map_size=512),
             _row("shadow_map", 20.0, 0.1, shadow_map_size=512),
             _row("filter_size", 120.0, 0.03, M=16, blocker_M=16, light_size=1.0, shadow_map_size=512),
-            _row("filter_size", 90.0, 0.04, M=8, blocker_M=8, light_size=1.0, shadow_map_size=512),
+            _row("filter_size", 90.0, 0.04, M=8, blocker_M=2, soft_resolution="half", light_size=1.0,
+                 shadow_map_size=512),
             _row("env_shadows-greedy", 30.0, 0.08, lights=8, peak=1000),
             _row("env_shadows-greedy", 390.0, 0.04, lights=16, peak=1000),
             _row("env_shadows-greedy", 800.0, 0.03, lights=32, peak=1200),
             _row(analysis.UNIFORM_METHOD, 100.0, 0.08, lights=8, peak=1000),
             _row(analysis.UNIFORM_METHOD, 195.0, 0.04, lights=16, peak=1050),
             _row(sweeps.BRUTE_FORCE, 100.0, 0.09, lights=16), _row(sweeps.BRUTE_FORCE, 900.0, 0.045, lights=1024)]
-    kernel, pcf, per_pixel, soft4, soft6, linear, flat, memory, brute, reaches = analysis.ratios(rows)
+    kernel, pcf, per_pixel, soft6, soft4, linear, flat, memory, brute, reaches = analysis.ratios(rows)
     assert kernel.value == pytest.approx(1.2) and kernel.met is False
     assert pcf.value == pytest.approx(5.0) and pcf.met is False
     assert per_pixel.value == pytest.approx(5.0) and per_pixel.met is None and "visibility" in per_pixel.name
-    # One soft light over one hard light on the same map: 120 / 20 misses 5, 90 / 20 meets it.
-    assert soft4.value == pytest.approx(6.0) and soft4.met is False and "M = 16" in soft4.name
-    assert soft6.value == pytest.approx(4.5) and soft6.met is True and "M = 8" in soft6.name
+    # One soft light over one hard light on the same map: as step 6 draws its brightest light
+    # (M = 8, blocker M = 2, half resolution) 90 / 20 meets the 5; at step 4's own defaults
+    # (M = 16 at every pixel) 120 / 20 is listed, with no target.
+    assert soft6.value == pytest.approx(4.5) and soft6.met is True
+    assert "M = 8, blocker M = 2, V at half resolution" in soft6.name
+    assert soft4.value == pytest.approx(6.0) and soft4.met is None and "M = 16" in soft4.name
     # Each side's time split by what it grows with (here all of it per pixel, the visibility).
     assert "120.0 ms (per map 0 + per pixel 60 ms)" in soft4.detail
     # Linear is judged with the budget off (the budget makes dim lights cheap on purpose).

@@ -120,6 +120,32 @@ def test_the_sun_disc_holds_its_energy_at_any_face_size(n):
         assert env.directions()[f, r, c] @ skies.SUN_DIRECTION > math.cos(2 / n)
 
 
+def test_stage_is_a_spot_and_a_soft_box_with_a_dim_ceiling():
+    """The spot's energy is its radiance over its disc, the boxes' exact; on the floor the spot
+    and the soft box each give a third to a half of the light (both shadows show), the ceiling
+    the rest."""
+    env = builtin("stage")
+    omega = env.solid_angles()
+    dirs = env.directions()
+    spot = dirs @ skies.STAGE_SPOT_DIRECTION > math.cos(skies.STAGE_SPOT_RADIUS + 2 / env.size)
+    e_spot = np.einsum("fijc,fij->c", env.faces * spot[..., None], omega)
+    np.testing.assert_allclose(e_spot, skies.STAGE_SPOT_RADIANCE * skies.disc_solid_angle(skies.STAGE_SPOT_RADIUS),
+                               rtol=0.01)
+    for (face, rect, radiance), rtol in zip(skies.STAGE_BOXES, (1e-6, 0.02)):
+        # The box exactly; the ceiling but for the few texels about the spot, which it covers.
+        e = np.einsum("ijc,ij->c", (env.faces[face] * ~spot[face][..., None]).astype(float), omega[face])
+        np.testing.assert_allclose(e, radiance * rect_solid_angle(*rect), rtol=rtol)
+    lum = env.faces.astype(float) @ np.array([0.2126, 0.7152, 0.0722])
+    floor = np.clip(dirs[..., 1], 0, None) * omega * lum
+    box_face, box_rect = skies.STAGE_BOXES[0][:2]
+    s0, t0, s1, t1 = box_rect
+    c = (np.arange(env.size) + 0.5) * 2 / env.size - 1
+    in_box = np.zeros_like(spot)
+    in_box[box_face] = ((c[None, :] > s0) & (c[None, :] < s1)) & ((c[:, None] > t0) & (c[:, None] < t1))
+    shares = floor[spot].sum() / floor.sum(), floor[in_box].sum() / floor.sum()
+    assert all(0.3 < share < 0.55 for share in shares), shares
+
+
 def test_studio_is_black_but_for_three_soft_boxes():
     env = builtin("studio")
     lit = (env.faces > 0).any(axis=-1)
@@ -155,8 +181,8 @@ def test_sky_has_its_sun_a_blue_zenith_and_a_darker_ground():
 def test_builtins_are_shared_read_only_and_checked():
     assert builtin("sky") is load_env("sky")
     assert not builtin("sky").faces.flags.writeable
-    assert len({builtin(name).key() for name in BUILTINS}) == 4
-    with pytest.raises(LessonError, match=r"unknown environment map 'skye' \(did you mean 'sky'\?\).*sky, studio, white, sun"):
+    assert len({builtin(name).key() for name in BUILTINS}) == len(BUILTINS)
+    with pytest.raises(LessonError, match=r"unknown environment map 'skye' \(did you mean 'sky'\?\).*sky, studio, white, sun, stage"):
         load_env("skye")
     for size in (0, 5000, 2.5, True):
         with pytest.raises(LessonError, match="size"):
@@ -396,6 +422,6 @@ def test_small_negative_texels_are_clamped_with_one_warning(tmp_path, capfd):
 
 
 def test_unknown_names_and_missing_files(tmp_path, capfd):
-    _fails(capfd, "studo", "unknown environment map 'studo'", "did you mean 'studio'", "sky, studio, white, sun")
+    _fails(capfd, "studo", "unknown environment map 'studo'", "did you mean 'studio'", "sky, studio, white, sun, stage")
     _fails(capfd, tmp_path / "nowhere.exr", "nowhere.exr", "file not found")
     _fails(capfd, tmp_path, "is a folder")

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from lesson_app.bench.sweeps import (BRUTE_FORCE, LARGE_KERNEL, LIGHT_COUNTS, MAIN_TRUTHS, SMALL_KERNEL,
-                                     UNIFORM)
+                                     UNIFORM, env_light_knobs)
 from lesson_app.steps import get_step
 
 RMSE_TARGETS = (0.10, 0.05, 0.02)
@@ -152,20 +152,42 @@ def split_ms(row: dict) -> str:
     return f"per map {per_map:.0f} + per pixel {per_pixel:.0f} ms"
 
 
+def _find_with_defaults(rows: list, step: str, params: dict):
+    """The row of `step` (its method) with these params, a param it does not set at its default."""
+    knobs = get_step(step).knobs
+    for row in rows:
+        if row["method"] == step and comparable(row) and all(
+                row["params"].get(k, knobs[k].default) == v for k, v in params.items()):
+            return row
+    return None
+
+
 def soft_against_hard(rows: list) -> list[Ratio]:
     """One soft light (step 4 at the truth's light size) against one hard light (step 1) on the
-    same map: at step 4's own M and at step 6's (its brightest light's)."""
+    same map: as step 6 draws its brightest light (its M, blocker M and V resolution; the
+    target), and at step 4's own defaults (every Fourier term at every pixel, as the step
+    teaches it; listed, no target)."""
     out = []
-    for step in ("filter_size", "env_shadows"):
-        m = get_step(step).knobs["M"].default
-        soft = find(rows, "filter_size", M=m, blocker_M=m, light_size=1.0)
-        name = f"one soft light (step 4, M = {m}, {step}'s M) / one hard light (step 1)"
+    env = get_step("env_shadows").knobs
+    fs = get_step("filter_size").knobs
+    cases = (("as step 6 draws its brightest light", env_light_knobs()
+              | {"soft_resolution": env["soft_resolution"].default}, SOFT_OVER_HARD),
+             ("at step 4's defaults", {"M": fs["M"].default, "blocker_M": fs["blocker_M"].default,
+                                       "soft_resolution": fs["soft_resolution"].default}, None))
+    for what, knobs, bound in cases:
+        soft = _find_with_defaults(rows, "filter_size", {**knobs, "light_size": 1.0})
+        settings = (f"M = {knobs['M']}, blocker M = {knobs['blocker_M']}, V at "
+                    f"{'every pixel' if knobs['soft_resolution'] == 'full' else knobs['soft_resolution'] + ' resolution'}")
+        name = f"one soft light {what} (step 4, {settings}) / one hard light (step 1)"
         hard = soft and find(rows, "shadow_map", shadow_map_size=soft["params"]["shadow_map_size"])
-        out.append(_at_most(name, soft["gpu_ms"] / hard["gpu_ms"] if hard else None, SOFT_OVER_HARD,
-                            hard and f"{soft['gpu_ms']:.1f} ms ({split_ms(soft)}) / "
-                                     f"{hard['gpu_ms']:.1f} ms ({split_ms(hard)}) on a "
-                                     f"{soft['params']['shadow_map_size']}^2 map",
-                            "a soft or a hard light's point"))
+        value = soft["gpu_ms"] / hard["gpu_ms"] if hard else None
+        detail = hard and (f"{soft['gpu_ms']:.1f} ms ({split_ms(soft)}) / {hard['gpu_ms']:.1f} ms "
+                           f"({split_ms(hard)}) on a {soft['params']['shadow_map_size']}^2 map")
+        if bound is None:
+            out.append(Ratio(name, value, "none set", None, detail or "not measured")
+                       if value is not None else _missing(name, "none set", "a soft or a hard light's point"))
+        else:
+            out.append(_at_most(name, value, bound, detail, "a soft or a hard light's point"))
     return out
 
 

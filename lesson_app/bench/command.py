@@ -28,8 +28,12 @@ def add_arguments(parser) -> None:
                              "(CSM, VSM, ESM, EVSM, MSM for one point light, bench/successors.py) or soft "
                              "(step 4, PCSS, moment soft shadows, bench/soft.py)")
     parser.add_argument("--scene", default="default", help="built-in scene name or a .toml file")
-    parser.add_argument("--env", help="environment map of the environment methods: a built-in "
-                                      "name or an EXR file (default: the steps' own)")
+    # studio, not the steps' default map: its three soft boxes give lights of three sizes and
+    # no source so small that brute force's importance sampling finds it at once; the runs of
+    # docs/benchmark.md compare across versions on it.
+    parser.add_argument("--env", default="studio",
+                        help="environment map of the environment methods: a built-in name or an EXR "
+                             "file (default: studio)")
     parser.add_argument("--size", type=SIZE.parse,
                         help="WIDTHxHEIGHT of the frame (default 640x360, --quick 96x54)")
 

@@ -41,7 +41,8 @@ class Config:
     env_samples: int = 2048  # importance-sampled directions of the map per pixel
     max_lights: int = 32  # an environment point with more lights is listed, not measured
     map_size: int | None = None  # --quick: one small shadow map wherever a sweep keeps it fixed
-    brute_force_n: tuple = (8, 16, 32, 64, 128, 256)
+    # Fine enough that brute force's cheapest N at an RMSE target is found, not rounded up.
+    brute_force_n: tuple = (8, 16, 24, 32, 40, 48, 64, 96, 128, 256)
     counts: dict = field(default_factory=lambda: {
         "shadow_map_size": 5, "kernel": 4, "M": 3, "light_size": 4, "threshold": 5})
 
@@ -106,6 +107,12 @@ def _knobs(step: str, **values) -> tuple:
     """Knob assignments validated now: a value the step refuses fails before any rendering."""
     knobs = get_step(step).knobs
     return tuple((name, knobs[name].parse(v, f"bench: {step}")) for name, v in values.items())
+
+
+def env_light_knobs() -> dict:
+    """Step 6's brightest light's Fourier terms (its M and blocker M), by the step's defaults."""
+    knobs = get_step("env_shadows").knobs
+    return {"M": knobs["M"].default, "blocker_M": knobs["blocker_M"].default}
 
 
 def _map(config: Config, step: str) -> int:
@@ -203,6 +210,13 @@ def build(config: Config, env) -> Plan:
         add(Point("filter_size", "filter_size",
                   _knobs("filter_size", shadow_map_size=fs_map, M=m, blocker_M=m, light_size=1.0),
                   AREA, area.key, "M", batch="filter_size"))
+    # One soft light as step 6 draws its brightest (its M, blocker M and V resolution), at
+    # each V resolution: the soft/hard ratio's light, and what the resolution saves.
+    for res in axis("filter_size", "soft_resolution", 0):
+        add(Point("filter_size", "filter_size",
+                  _knobs("filter_size", shadow_map_size=fs_map, **env_light_knobs(),
+                         soft_resolution=res, light_size=1.0),
+                  AREA, area.key, "soft_resolution", batch="filter_size"))
     default_m = get_step("filter_size").knobs["M"].default
     for s in axis("filter_size", "light_size", c["light_size"], exact=(1.0,)):
         knobs = _knobs("filter_size", light_size=s)
@@ -231,6 +245,21 @@ def build(config: Config, env) -> Plan:
                 continue
             add(Point(method, "env_shadows", knobs, ENVIRONMENT, env_truth.key, "threshold", n,
                       batch=ENVIRONMENT))
+    # The step's cost knobs at its fewest lights (the threshold's lowest sample): the V resolution,
+    # and smaller maps and series (half the map's side, M = 4 and one blocker term): brute force
+    # has its N, the lecture's method these.
+    t_few = min(thresholds)
+    few = light_count(env, t_few)
+    if few <= config.max_lights:
+        res_default = get_step("env_shadows").knobs["soft_resolution"].default
+        variants = [dict(soft_resolution=r) for r in axis("env_shadows", "soft_resolution", 0)
+                    if r != res_default]
+        variants.append(dict(shadow_map_size=max(env_map // 2, 64), M=4, blocker_M=1))
+        for v in variants:
+            knobs = _knobs("env_shadows", **{"shadow_map_size": env_map, "threshold": t_few,
+                                            "splitter": "greedy", **v})
+            add(Point("env_shadows-greedy", "env_shadows", knobs, ENVIRONMENT, env_truth.key,
+                      "cost", few, batch=ENVIRONMENT))
     # The same without the per-light budget at the two smaller counts: the lever's saving, and
     # the cost's growth with the count when every light costs the same.
     for t, n in sorted(thresholds.items()):

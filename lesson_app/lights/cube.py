@@ -27,7 +27,7 @@ from lesson_app.errors import LessonError, near_miss
 
 FACE_ORDER = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
 FACE_FILES = ("px", "nx", "py", "ny", "pz", "nz")  # part names and `{face}` in file names
-BUILTINS = ("sky", "studio", "white", "sun")
+BUILTINS = ("sky", "studio", "white", "sun", "stage")
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709, linear RGB
 
 # d = FACE_MATRIX[f] @ (s, t, 1): each face's direction formula above as a signed permutation,

@@ -12,7 +12,8 @@ import numpy as np
 from lesson_app.lights.envmap import load_env
 from lesson_app.lights.types import DirectionalLight, EnvironmentLight
 
-DEFAULT_MAP = "studio"
+# A small bright spot and a soft box: sharp and broad soft shadows in one picture (skies.py).
+DEFAULT_MAP = "stage"
 # What the environment steps are lit by in a scene that has no environment light of its own.
 DEFAULT_ENVIRONMENT = EnvironmentLight(color=np.ones(3), intensity=1.0, map=DEFAULT_MAP, name="environment")
 

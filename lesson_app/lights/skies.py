@@ -7,7 +7,10 @@ texel the mean radiance over its solid angle:
 - `studio`: black, with three rectangular soft boxes of different sizes and brightness (a
   large warm key overhead, a dim cool fill to the +X side, a narrow bright rim behind, at -Z);
 - `sun`: a dim uniform sky and a disc of 2 degrees radius 1e4 times as bright, high up: a few
-  texels of a 64^2 face that hold three quarters of the map's energy.
+  texels of a 64^2 face that hold three quarters of the map's energy;
+- `stage`: black but for one small bright spot (a disc of 2.5 degrees radius, high in front),
+  one large soft box low to the +X side and a dim ceiling: the spot's shadows sharp, the box's
+  broad and soft, in one picture (the environment steps' default map).
 
 Sharp edges are integrated over each texel, so that their energy is right whatever the face
 size: a disc through sub-texels (as many as put about 50 across the disc's radius), a soft box
@@ -45,6 +48,14 @@ SUN_RADIUS = math.radians(2.0)
 SUN_SKY = 0.02
 SUN_RATIO = 1e4
 
+STAGE_SPOT_DIRECTION = _unit([-0.45, 0.8, 0.5])
+STAGE_SPOT_RADIUS = math.radians(2.5)
+STAGE_SPOT_RADIANCE = np.array([1.0, 0.95, 0.88]) * 210.0
+STAGE_BOXES = (
+    (0, (-0.45, -0.95, 0.15, -0.4), np.array([9.0, 9.5, 10.3])),  # soft box, +X, 30 degrees wide
+    (2, (-0.8, -0.8, 0.8, 0.8), np.array([0.1, 0.1, 0.1])),  # dim ceiling: no black corner
+)
+
 # (face, (s0, t0, s1, t1) in face coordinates, radiance)
 STUDIO_BOXES = (
     (2, (-0.45, -0.30, 0.15, 0.25), np.array([6.0, 5.7, 5.2])),     # key, overhead, large
@@ -67,7 +78,8 @@ def builtin(name: str, size: int = 64) -> EnvMap:
 
 @lru_cache(maxsize=8)  # EnvMap faces are read-only, so a cached map can be shared
 def _make(name: str, n: int) -> EnvMap:
-    return EnvMap({"white": _white, "sky": _sky, "studio": _studio, "sun": _sun}[name](n), name)
+    return EnvMap({"white": _white, "sky": _sky, "studio": _studio, "sun": _sun,
+                   "stage": _stage}[name](n), name)
 
 
 def _white(n):
@@ -97,16 +109,26 @@ def _sky(n):
 
 
 def _studio(n):
+    return _boxes(n, STUDIO_BOXES)
+
+
+def _stage(n):
+    c = disc_coverage(n, STAGE_SPOT_DIRECTION, STAGE_SPOT_RADIUS)[..., None]
+    return (_boxes(n, STAGE_BOXES) * (1.0 - c) + STAGE_SPOT_RADIANCE * c).astype(np.float32)
+
+
+def _boxes(n, boxes):
+    """Black but for rectangular soft boxes, (face, (s0, t0, s1, t1), radiance) each."""
     faces = np.zeros((6, n, n, 3))
     e = np.linspace(-1.0, 1.0, n + 1)
     omega = texel_solid_angles(n)[0]
-    for face, (s0, t0, s1, t1), radiance in STUDIO_BOXES:
+    for face, (s0, t0, s1, t1), radiance in boxes:
         u0, u1 = np.maximum(e[:-1], s0), np.minimum(e[1:], s1)  # per column
         v0, v1 = np.maximum(e[:-1], t0), np.minimum(e[1:], t1)  # per row
         overlap = (u1 > u0)[None, :] & (v1 > v0)[:, None]
         part = rect_solid_angle(u0[None, :], v0[:, None], u1[None, :], v1[:, None])
         faces[face] += np.where(overlap, part / omega, 0.0)[..., None] * radiance
-    return faces.astype(np.float32)
+    return faces
 
 
 def texel_average(n: int, radiance, ss: int = 2) -> np.ndarray:

@@ -10,7 +10,7 @@ def add_arguments(p) -> None:
     from lesson_app.inputs import FACE_SIZE, THRESHOLD
 
     p.add_argument("--env", required=True, metavar="NAME|FILE",
-                   help="a built-in map (sky, studio, white, sun) or an EXR file (lat-long, or a cube: "
+                   help="a built-in map (stage, sky, studio, white, sun) or an EXR file (lat-long, or a cube: "
                         "stacked, multipart, or six files with {face} in the path)")
     p.add_argument("--threshold", required=True, type=THRESHOLD.parse, metavar="T",
                    help="t in (0, 1]: a rectangle grows while its next strip brings more than t of its "
