@@ -28,3 +28,29 @@ def test_timing_clock_is_wall_on_llvmpipe(gpu):
         assert gpu.timer.clock == "wall_finish"
     else:
         assert gpu.timer.clock == "gl_timer_query"
+
+
+def test_the_pool_counts_and_keeps_its_buffers(gpu):
+    """A compute pass's storage buffer is pooled as a texture is: the same one back while its size
+    holds, its bytes in the count, released with the rest (and no framebuffer released with it,
+    though a buffer's GL name may equal an attachment's)."""
+    from lesson_app.gpu.textures import TexturePool
+
+    pool = TexturePool(gpu.ctx)
+    tex = pool.texture("t", (8, 8), 4, "f4")
+    fbo = pool.framebuffer([tex])
+    buf = pool.buffer("work", 4096)
+    assert pool.buffer("work", 4096) is buf
+    assert pool.bytes() == 8 * 8 * 16 + 4096 and pool.peak_bytes == pool.bytes()
+    bigger = pool.buffer("work", 8192)
+    assert bigger is not buf and bigger.size == 8192
+    pool.end_frame()  # both were asked for this frame: the smaller one is kept aside
+    assert pool.bytes() == 8 * 8 * 16 + 4096 + 8192
+    assert pool.buffer("work", 8192) is bigger
+    pool.end_frame()  # a frame that did not ask for it: released
+    assert pool.bytes() == 8 * 8 * 16 + 8192
+    pool.release("work")
+    assert pool.bytes() == 8 * 8 * 16
+    fbo.use()  # still alive
+    pool.release_all()
+    assert pool.bytes() == 0

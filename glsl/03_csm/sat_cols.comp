@@ -1,15 +1,16 @@
 #version 430
-// SAT build, second half: running sums down each column, in place.
+// SAT build, second half: running sums down each column, in place (the buffer of sat_rows.comp).
 layout(local_size_x = 64) in;
-layout(rgba32ui, binding = 1) uniform uimage2DArray u_table;
+layout(std430, binding = 0) buffer Table { uvec4 table[]; };  // layer, row, column
+uniform ivec3 u_size;  // width, height, layers
 
 void main() {
-    ivec3 size = imageSize(u_table);
     int col = int(gl_GlobalInvocationID.x), layer = int(gl_GlobalInvocationID.y);
-    if (col >= size.x) return;
+    if (col >= u_size.x) return;
+    int at = layer * u_size.x * u_size.y + col;
     uvec4 sum = uvec4(0u);
-    for (int y = 0; y < size.y; ++y) {
-        sum += imageLoad(u_table, ivec3(col, y, layer));
-        imageStore(u_table, ivec3(col, y, layer), sum);
+    for (int y = 0; y < u_size.y; ++y, at += u_size.x) {
+        sum += table[at];
+        table[at] = sum;
     }
 }

@@ -35,7 +35,7 @@ def add_arguments(parser) -> None:
                         help="environment map of the environment methods: a built-in name or an EXR "
                              "file (default: studio)")
     parser.add_argument("--size", type=SIZE.parse,
-                        help="WIDTHxHEIGHT of the frame (default 640x360, --quick 96x54)")
+                        help="WIDTHxHEIGHT of the frame (default 800x450, --quick 96x54)")
 
 
 def check_group(group):

@@ -47,9 +47,11 @@ class Config:
         "shadow_map_size": 5, "kernel": 4, "M": 3, "light_size": 4, "threshold": 5})
 
 
-# 640x360: the per-pixel work (what the lecture's O(1) filter and its per-pixel series cost)
-# weighs in the totals as it does on a screen, not only the per-map work; about 12 minutes.
-FULL = Config(quick=False, size=(640, 360))
+# 800x450: the per-pixel work (what the lecture's O(1) filter and its per-pixel series cost)
+# weighs in the totals as it does on a screen, not only the per-map work (the window's 3D view
+# beside its panel at 1280x720 is about 900x720); the largest frame whose full run, truths
+# included, stays near 10 minutes on 2 cores.
+FULL = Config(quick=False, size=(800, 450))
 # --quick checks that everything runs and is written (CI); its numbers are not the report's.
 QUICK = Config(quick=True, size=(96, 54), frames=3, warmup=1, area_samples=64, env_samples=256,
                max_lights=32, map_size=128, brute_force_n=(16, 64),

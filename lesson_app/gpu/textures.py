@@ -1,4 +1,4 @@
-"""Render targets, pooled by name: a pass asks for "shadow_map" at 1024^2 R32F every frame and
+"""Render targets (and compute passes' storage buffers), pooled by name: a pass asks for "shadow_map" at 1024^2 R32F every frame and
 gets the same texture back until the size or format changes. The pool counts the bytes it holds
 so that a report can give the peak GPU texture memory of a frame. A name asked for at another
 size keeps its previous textures aside (a few per name): lights of different map sizes that
@@ -15,7 +15,9 @@ _BYTES = {"f1": 1, "f2": 2, "f4": 4, "u1": 1, "u2": 2, "u4": 4, "i4": 4, "nu2": 
 
 
 def _spec_of(obj) -> tuple:
-    """A texture's or renderbuffer's spec as the pool writes it, for its byte count."""
+    """A texture's, renderbuffer's or buffer's spec as the pool writes it, for its byte count."""
+    if isinstance(obj, moderngl.Buffer):
+        return ("buf", obj.size)
     if isinstance(obj, moderngl.Renderbuffer):
         return ("depth", tuple(obj.size))
     size = tuple(obj.size)
@@ -66,6 +68,21 @@ class TexturePool:
         self._textures[name] = (spec, rb)
         self.peak_bytes = max(self.peak_bytes, self.bytes())
         return rb
+
+    def buffer(self, name: str, nbytes: int) -> moderngl.Buffer:
+        """A storage buffer of `nbytes` (a compute pass's work space), pooled as the textures."""
+        spec = ("buf", int(nbytes))
+        self._used.add((name, spec))
+        held = self._textures.get(name)
+        if held and held[0] == spec:
+            return held[1]
+        kept = self._swap(name, spec)
+        if kept is not None:
+            return kept
+        buf = self.ctx.buffer(reserve=int(nbytes))
+        self._textures[name] = (spec, buf)
+        self.peak_bytes = max(self.peak_bytes, self.bytes())
+        return buf
 
     def _swap(self, name: str, spec: tuple):
         """The name's current texture set aside; the one of `spec` back from aside, if kept."""
@@ -119,6 +136,8 @@ class TexturePool:
             if spec[0] == "tex":
                 _, (w, h), comps, dtype, _, layers = spec
                 total += w * h * comps * _BYTES[dtype] * max(layers, 1)
+            elif spec[0] == "buf":
+                total += spec[1]
             else:
                 total += spec[1][0] * spec[1][1] * 4
         return total
@@ -132,7 +151,9 @@ class TexturePool:
 
     def _release_object(self, obj) -> None:
         glo = obj.glo
-        doomed = [k for k in self._framebuffers if glo in k[0] or k[1] == glo]
+        # A buffer's name is of another namespace than the framebuffers' attachments'.
+        doomed = [] if isinstance(obj, moderngl.Buffer) else [
+            k for k in self._framebuffers if glo in k[0] or k[1] == glo]
         if doomed:
             self.park()
         for key in doomed:

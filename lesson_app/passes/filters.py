@@ -72,15 +72,19 @@ class FilterPass(Pass):
         value_range = r.step.basis_layout(r.knobs).value_range
         table = r.pool.texture(self.target(f"{self.source}_sat"), (w, h), 4, "u4", layers=layers)
         if r.gpu.compute:
+            # Built in a storage buffer, then copied into the table (glsl/03_csm/sat_rows.comp).
+            work = r.pool.buffer(self.target(f"{self.source}_sat_work"), w * h * layers * 16)
             rows = r.compute(r.step.shaders["sat_rows"])
             cols = r.compute(r.step.shaders["sat_cols"])
             src.use(0)  # read through a sampler: any channel count and format
-            table.bind_to_image(1, read=True, write=True)
+            work.bind_to_storage_buffer(0)
             set_uniforms(rows, {"u_source": 0, "u_sat_scale": scale, "u_sat_range": value_range})
             rows.run(math.ceil(h / 64), layers, 1)
             r.ctx.memory_barrier()
+            set_uniforms(cols, {"u_size": (w, h, layers)})
             cols.run(math.ceil(w / 64), layers, 1)
             r.ctx.memory_barrier()
+            table.write(work)
         else:
             table = self._sat_doubling(src, table, scale, value_range, layers)
         frame.targets["sat"] = table
