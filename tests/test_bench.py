@@ -174,6 +174,8 @@ def test_ratios_and_targets_on_made_up_rows():
             _row("filter_size", 90.0, 0.04, M=8, blocker_M=2, soft_resolution="half", light_size=1.0,
                  shadow_map_size=512),
             _row("env_shadows-greedy", 30.0, 0.08, lights=8, peak=1000),
+            # A cost-knob variant at the same count: not the one the memory ratio compares.
+            _row("env_shadows-greedy", 50.0, 0.08, lights=8, peak=5000, soft_resolution="full"),
             _row("env_shadows-greedy", 390.0, 0.04, lights=16, peak=1000),
             _row("env_shadows-greedy", 800.0, 0.03, lights=32, peak=1200),
             _row(analysis.UNIFORM_METHOD, 100.0, 0.08, lights=8, peak=1000),

@@ -20,6 +20,7 @@ UNIFORM_METHOD = f"{LECTURE_METHOD}-{UNIFORM}"  # the same, every light at the k
 LINEAR_TOLERANCE = 0.2
 NO_TARGET = "none set (below 1: the lecture's method is the cheaper)"
 COUNT_TOLERANCE = 0.25  # a light count stands in for the ratio's one within this share
+COST_KNOBS = {"soft_resolution", "M", "blocker_M"}  # the bench's env sweep varies these beside t
 
 
 @dataclass
@@ -59,12 +60,14 @@ def find(rows: list, method: str, **params):
     return None
 
 
-def nearest_lights(rows: list, method: str, count: int):
+def nearest_lights(rows: list, method: str, count: int, step_defaults: bool = False):
     """The row of `method` whose light count is closest to `count`: exact where the
     threshold's bisection found it, within a quarter of it where the map allows no exact count;
-    None where no row is that close (the point was not measured)."""
+    None where no row is that close (the point was not measured). `step_defaults`: only rows
+    that leave the step's cost knobs (the V resolution, M, the map) at its defaults."""
     candidates = [r for r in rows if r["method"] == method and comparable(r)
-                  and abs(r["lights"] - count) <= count * COUNT_TOLERANCE]
+                  and abs(r["lights"] - count) <= count * COUNT_TOLERANCE
+                  and not (step_defaults and set(r["params"]) & COST_KNOBS)]
     return min(candidates, key=lambda r: (abs(r["lights"] - count), r["lights"]), default=None)
 
 
@@ -107,10 +110,11 @@ def ratios(rows: list) -> list[Ratio]:
     else:
         out.append(_missing(name, ">= 10", f"PCF or CSM-SAT at k = {LARGE_KERNEL}"))
     out += soft_against_hard(rows)
-    # Linear in the light count with every light at the same map size and M (the budget off);
-    # with it on, dim lights cost less, which is its point.
+    # Linear in the light count with every light at the same map size and M (the budget off)
+    # and V at every pixel; with the budget on, dim lights cost less, which is its point, and at
+    # half resolution a small light's sharp penumbrae are computed at more pixels.
     few, mid = (nearest_lights(rows, UNIFORM_METHOD, n) for n in LIGHT_COUNTS[:2])
-    name = (f"environment step, light budget off: t({LIGHT_COUNTS[1]} lights) / "
+    name = (f"environment step, light budget off, V at every pixel: t({LIGHT_COUNTS[1]} lights) / "
             f"t({LIGHT_COUNTS[0]} lights)")
     if few and mid and few is not mid:
         v = mid["gpu_ms"] / few["gpu_ms"]
@@ -125,7 +129,7 @@ def ratios(rows: list) -> list[Ratio]:
     # each other setting it picks keeps a (smaller) set of targets: bounded by those.
     for method, (n0, n1), bound, off in ((UNIFORM_METHOD, LIGHT_COUNTS[:2], 1.1, True),
                                          (LECTURE_METHOD, LIGHT_COUNTS[::2], 1.25, False)):
-        a, b = nearest_lights(rows, method, n0), nearest_lights(rows, method, n1)
+        a, b = (nearest_lights(rows, method, n, step_defaults=not off) for n in (n0, n1))
         name = (f"environment step, light budget {'off' if off else 'on'}: peak bytes at {n1} "
                 f"lights / at {n0}")
         both = a and b and a is not b

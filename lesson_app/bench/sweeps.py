@@ -18,8 +18,8 @@ AREA, ENVIRONMENT, STATIC = "area", "environment", "static"
 # What `--only` picks from: the two groups of points, and the static-scene reuse check.
 GROUPS = (AREA, ENVIRONMENT, STATIC)
 BRUTE_FORCE = "brute_force"
-# The environment step with every light at the step's map size and M (its light budget off):
-# what the per-light budget saves, measured beside it.
+# The environment step with every light at the step's map size and M (its light budget off)
+# and V at every pixel: what the per-light budget saves, measured beside it.
 UNIFORM = "uniform"
 # The ratios' fixed points (report: ratios.py reads the same names).
 SMALL_KERNEL, LARGE_KERNEL = 3, 65
@@ -262,14 +262,17 @@ def build(config: Config, env) -> Plan:
                                             "splitter": "greedy", **v})
             add(Point("env_shadows-greedy", "env_shadows", knobs, ENVIRONMENT, env_truth.key,
                       "cost", few, batch=ENVIRONMENT))
-    # The same without the per-light budget at the two smaller counts: the lever's saving, and
-    # the cost's growth with the count when every light costs the same.
+    # At the two smaller counts, V at every pixel: with the per-light budget (what the half
+    # resolution saves there), and without it, every light at the same map size and M (what the
+    # budget saves; and the cost's growth with the count when every light costs the same: at
+    # half resolution a small light's sharper penumbrae are computed at more pixels).
     for t, n in sorted(thresholds.items()):
         if t in count_thresholds[:2]:
-            knobs = _knobs("env_shadows", shadow_map_size=env_map, threshold=t, splitter="greedy",
-                           light_budget=False)
-            add(Point(f"env_shadows-greedy-{UNIFORM}", "env_shadows", knobs, ENVIRONMENT,
-                      env_truth.key, "threshold", n, batch=ENVIRONMENT))
+            for method, budget in (("env_shadows-greedy", True), (f"env_shadows-greedy-{UNIFORM}", False)):
+                knobs = _knobs("env_shadows", shadow_map_size=env_map, threshold=t, splitter="greedy",
+                               soft_resolution="full", **({} if budget else {"light_budget": False}))
+                add(Point(method, "env_shadows", knobs, ENVIRONMENT, env_truth.key, "threshold", n,
+                          batch=ENVIRONMENT))
     # Brute force: N hard shadow maps along directions drawn from the map, on the same map
     # resolution as the lecture's method.
     for n in config.brute_force_n:
