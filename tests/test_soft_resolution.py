@@ -14,7 +14,7 @@ from lesson_app.passes.light import BLOCKS
 from lesson_app.reference.truth import errors, reference
 from lesson_app.renderer import Renderer
 
-SPREAD_SPAN = 2.0  # glsl/common/light_accumulate.glsl
+SPREAD_SPAN = 3.0  # glsl/common/light_accumulate.glsl
 
 
 def _frame(gpu, scene, size, knobs, step="filter_size", env=None):
@@ -69,8 +69,8 @@ def _spread(full: dict, half: dict, block: int):
     return v, spread
 
 
-@pytest.mark.parametrize("scene, size", [("default", (160, 90)), ("thin", (161, 91)),
-                                         ("contact", (120, 68))])
+@pytest.mark.parametrize("scene, size", [("default", (320, 180)), ("thin", (321, 181)),
+                                         ("contact", (240, 136))])
 def test_half_resolution_is_the_samples_spread(gpu, scene, size):
     knobs = ["M=8", "blocker_M=2"]
     full = _frame(gpu, scene, size, knobs + ["soft_resolution=full"])

@@ -68,7 +68,7 @@ Surface surface_at(vec4 pos, vec3 normal, vec3 albedo) {
 // A feature of V narrower than this many times the farthest sample's distance (a sharp
 // penumbra, a contact, the thin shadow of a thin caster) could fall between the samples: there
 // V is computed at the pixel itself.
-const float SPREAD_SPAN = 2.0;
+const float SPREAD_SPAN = 3.0;
 
 // V from the four samples around the pixel, bilinear in the pixel's position between them, each
 // counted only if it lies on the pixel's surface: its normal within 25 degrees of the pixel's,
