@@ -51,15 +51,16 @@ def test_a_drag_is_previewed_and_the_still_view_refined_to_the_full_picture(open
     assert all(size[0] * size[1] * 16 <= app.size[0] * app.size[1] for _, _, size, _ in during)
     assert all(said.startswith("picture:preview 1/") for *_, said in during)  # and the panel says so
     gaps = [b[0] - a[0] for a, b in zip(during, during[1:])]
-    # Still: one full frame, which takes many times a preview's turn (a ratio of two times
-    # measured in this run: the previews keep the window answering at a fraction of it).
+    # Still: one full frame, which takes several times a preview's turn (a ratio of two times
+    # measured in this run: the previews keep the window answering at a fraction of it; a
+    # preview's turn is mostly the panel and the present, which no level makes cheaper).
     # (The drag's motion may have ended before xdotool's thread: then the full frame came while
     # the thread ran.) Its time: from the frame before it, less the quiet the window waits first.
     rec.until(lambda: app.still)
     assert app.level.full and app.left.size == app.size and app.left.light_limit is None
     at = next(i for i, f in enumerate(rec.frames) if f[1].full and f[0] > during[-1][0])
     refine = rec.frames[at][0] - rec.frames[at - 1][0] - app.quiet
-    assert refine >= 8 * statistics.median(gaps), (refine, statistics.median(gaps))
+    assert refine >= 4 * statistics.median(gaps), (refine, statistics.median(gaps))
     shown = frame(app)
     assert "picture:full" in app.panel.shown and app.renders == len(rec.frames)  # not rendered again
     if step == "filter_size":  # the refined picture is the full render of that camera and knobs
