@@ -49,7 +49,7 @@ class Config:
 
 # 800x450: the per-pixel work (what the lecture's O(1) filter and its per-pixel series cost)
 # weighs in the totals as it does on a screen, not only the per-map work (the window's 3D view
-# beside its panel at 1280x720 is about 900x720); the largest frame whose full run, truths
+# beside its panel at 1280x720 is 840x720); the largest frame whose full run, truths
 # included, stays near 10 minutes on 2 cores.
 FULL = Config(quick=False, size=(800, 450))
 # --quick checks that everything runs and is written (CI); its numbers are not the report's.

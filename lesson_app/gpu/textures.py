@@ -36,42 +36,27 @@ class TexturePool:
 
     def texture(self, name: str, size: tuple[int, int], components: int = 4, dtype: str = "f4",
                 *, linear: bool = False, layers: int = 0) -> moderngl.Texture:
-        spec = ("tex", tuple(size), components, dtype, linear, layers)
-        self._used.add((name, spec))
-        held = self._textures.get(name)
-        if held and held[0] == spec:
-            return held[1]
-        kept = self._swap(name, spec)
-        if kept is not None:
-            return kept
-        if layers:
-            tex = self.ctx.texture_array((*size, layers), components, dtype=dtype)
-        else:
-            tex = self.ctx.texture(tuple(size), components, dtype=dtype)
-        f = moderngl.LINEAR if linear else moderngl.NEAREST
-        tex.filter = (f, f)
-        tex.repeat_x = tex.repeat_y = False  # clamp to edge: kernels at the border reuse edge texels
-        self._textures[name] = (spec, tex)
-        self.peak_bytes = max(self.peak_bytes, self.bytes())
-        return tex
+        def make():
+            if layers:
+                tex = self.ctx.texture_array((*size, layers), components, dtype=dtype)
+            else:
+                tex = self.ctx.texture(tuple(size), components, dtype=dtype)
+            f = moderngl.LINEAR if linear else moderngl.NEAREST
+            tex.filter = (f, f)
+            tex.repeat_x = tex.repeat_y = False  # clamp to edge: kernels at the border reuse edge texels
+            return tex
+
+        return self._pooled(name, ("tex", tuple(size), components, dtype, linear, layers), make)
 
     def depth(self, name: str, size: tuple[int, int]) -> moderngl.Renderbuffer:
-        spec = ("depth", tuple(size))
-        self._used.add((name, spec))
-        held = self._textures.get(name)
-        if held and held[0] == spec:
-            return held[1]
-        kept = self._swap(name, spec)
-        if kept is not None:
-            return kept
-        rb = self.ctx.depth_renderbuffer(tuple(size))
-        self._textures[name] = (spec, rb)
-        self.peak_bytes = max(self.peak_bytes, self.bytes())
-        return rb
+        return self._pooled(name, ("depth", tuple(size)), lambda: self.ctx.depth_renderbuffer(tuple(size)))
 
     def buffer(self, name: str, nbytes: int) -> moderngl.Buffer:
         """A storage buffer of `nbytes` (a compute pass's work space), pooled as the textures."""
-        spec = ("buf", int(nbytes))
+        return self._pooled(name, ("buf", int(nbytes)), lambda: self.ctx.buffer(reserve=int(nbytes)))
+
+    def _pooled(self, name: str, spec: tuple, make):
+        """The name's object if it has `spec`, else one of `spec` kept aside, else a new one."""
         self._used.add((name, spec))
         held = self._textures.get(name)
         if held and held[0] == spec:
@@ -79,10 +64,10 @@ class TexturePool:
         kept = self._swap(name, spec)
         if kept is not None:
             return kept
-        buf = self.ctx.buffer(reserve=int(nbytes))
-        self._textures[name] = (spec, buf)
+        obj = make()
+        self._textures[name] = (spec, obj)
         self.peak_bytes = max(self.peak_bytes, self.bytes())
-        return buf
+        return obj
 
     def _swap(self, name: str, spec: tuple):
         """The name's current texture set aside; the one of `spec` back from aside, if kept."""
