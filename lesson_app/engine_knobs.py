@@ -28,7 +28,7 @@ ENGINE_KNOBS = {
     "exposure": EngineKnob("float", reader="passes/compose.py"),
     "tonemap": EngineKnob("enum", ("none", "reinhard", "aces"), "passes/compose.py"),
     "show_split": EngineKnob("bool", reader="passes/compose.py"),
-    "soft_resolution": EngineKnob("enum", ("full", "half", "quarter"), "passes/light.py (a soft light's V per pixel or per 2 x 2 block)"),
+    "soft_resolution": EngineKnob("enum", ("full", "half", "quarter"), "passes/light.py (a soft light's V at every pixel or one of each block)"),
     "light_budget": EngineKnob("bool", reader="renderer.py (each light's map size and M, lights/budget.py)"),
 }
 

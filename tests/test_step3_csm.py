@@ -22,7 +22,6 @@ out vec4 out_f;
 void main() {
     vec2 dz = texelFetch(u_dz, ivec2(gl_FragCoord.xy), 0).rg;
     float sum = 0.0;
-#ifdef RECURRENCE
     // The coefficients in turn, as the visibility passes walk them (csm_series, csm_next).
     CsmSeries series = csm_series(dz.x, u_M, u_alpha);
     for (int layer = 0; layer < csm_layers(u_M); ++layer) {
@@ -30,22 +29,17 @@ void main() {
         for (int j = 0; j < 2; ++j)
             if (2 * layer + 1 + j <= u_M) sum += csm_term(csm_next(series), (j == 0) ? B.xy : B.zw);
     }
-#else
-    for (int layer = 0; layer < csm_layers(u_M); ++layer)
-        sum += csm_layer_sum(dz.x, csm_basis(dz.y, layer), layer, u_M, u_alpha);
-#endif
     out_f = vec4(0.5 + sum);
 }
 """
 
 
-def gpu_series(gpu, d, z, M, alpha, tmp_path, recurrence=False):
+def gpu_series(gpu, d, z, M, alpha, tmp_path):
     """Evaluate glsl/common/csm.glsl's basis and reconstruction on the GPU at (d, z) pairs."""
     (tmp_path / "common").symlink_to(resources.glsl_dir() / "common")
     (tmp_path / "series.frag").write_text(SERIES_FRAG)
     loader = ShaderLoader(tmp_path)
-    prog = loader.program(gpu.ctx, {"vert": "common/fullscreen.vert", "frag": "series.frag"},
-                          {"RECURRENCE": 1} if recurrence else None)
+    prog = loader.program(gpu.ctx, {"vert": "common/fullscreen.vert", "frag": "series.frag"})
     n = 100
     data = np.stack([d, z], -1).reshape(n, n, 2).astype("f4")
     src = gpu.ctx.texture((n, n), 2, data.tobytes(), dtype="f4")
@@ -81,12 +75,11 @@ def test_gpu_series_equals_numpy(gpu, tmp_path, M):
     rng = np.random.default_rng(M)
     d, z = rng.random(10_000), rng.random(10_000)
     for alpha in (0.0, 2.0):
+        sub = tmp_path / f"a{alpha}"
+        sub.mkdir()
+        got = gpu_series(gpu, d, z, M, alpha, sub)
         want = fourier.fourier_step(d, z, M, alpha)
-        for recurrence in (False, True):
-            sub = tmp_path / f"a{alpha}{'r' if recurrence else ''}"
-            sub.mkdir()
-            got = gpu_series(gpu, d, z, M, alpha, sub, recurrence)
-            assert np.abs(got - want).max() <= 1e-4, (alpha, recurrence)
+        assert np.abs(got - want).max() <= 1e-4
 
 
 def test_ck_pi_is_the_right_one_for_unit_depths():

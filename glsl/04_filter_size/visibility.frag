@@ -63,7 +63,7 @@ const float BLOCKER_ALPHA = 0.5;
 
 // The search at both receiver depths it may need (below) at once: the box and so its filtered
 // basis are the same, so each layer is read once, and each harmonic's coefficients serve f,
-// f z and the empty kernel's value (csm_coefficients). Accumulated in place, not kept in
+// f z and the empty kernel's value (common/csm.glsl). Accumulated in place, not kept in
 // arrays: a shader's arrays cost every pixel, whether it reaches them or not.
 // Returns (L, [w * f_bar z]) for d0 in xy and for d1 in zw.
 vec4 blockers(float d0, float d1, vec2 uv, vec2 r) {
@@ -71,14 +71,14 @@ vec4 blockers(float d0, float d1, vec2 uv, vec2 r) {
     int Mb = min(u_blocker_M, u_M), L = csm_layers(u_M), Lb = csm_layers(Mb);
     float z = box_mean(L + Lb, box).x;
     vec3 s0 = vec3(0.5, 0.5 * z, 0.5), s1 = s0;  // (f, f z, empty)
+    CsmSeries c0 = csm_series(d0, Mb, BLOCKER_ALPHA), c1 = csm_series(d1, Mb, BLOCKER_ALPHA);
     for (int layer = 0; layer < Lb; ++layer) {
         vec4 F = box_mean(layer, box), FZ = box_mean(L + layer, box);
         for (int j = 0; j < 2; ++j) {
             int k = 2 * layer + 1 + j;
             if (k > Mb) break;
             vec2 Fk = (j == 0) ? F.xy : F.zw, FZk = (j == 0) ? FZ.xy : FZ.zw;
-            vec2 a0 = csm_coefficients(d0, k, Mb, BLOCKER_ALPHA);
-            vec2 a1 = csm_coefficients(d1, k, Mb, BLOCKER_ALPHA);
+            vec2 a0 = csm_next(c0), a1 = csm_next(c1);
             s0 += vec3(csm_term(a0, Fk), csm_term(a0, FZk), a0.y);
             s1 += vec3(csm_term(a1, Fk), csm_term(a1, FZk), a1.y);
         }
@@ -89,12 +89,13 @@ vec4 blockers(float d0, float d1, vec2 uv, vec2 r) {
 
 float csm_visibility(float d, Box box) {
     float f = 0.5, empty = 0.5;
+    CsmSeries series = csm_series(d, u_M, u_alpha);
     for (int layer = 0; layer < csm_layers(u_M); ++layer) {
         vec4 D = box_mean(layer, box);
         for (int j = 0; j < 2; ++j) {
             int k = 2 * layer + 1 + j;
             if (k > u_M) break;
-            vec2 a = csm_coefficients(d, k, u_M, u_alpha);
+            vec2 a = csm_next(series);
             f += csm_term(a, (j == 0) ? D.xy : D.zw);
             empty += a.y;
         }

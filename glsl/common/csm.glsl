@@ -44,53 +44,11 @@ vec4 csm_basis(float z, int layer) {
     return vec4(cos(c1 * z1), sin(c1 * z1), cos(c2 * z1), sin(c2 * z1));
 }
 
-// Damping against Gibbs ringing: sigma_k = exp(-alpha (k / M)^2) (Annen et al. 2007, sec. 4).
-float csm_damping(int k, int M, float alpha) {
-    float x = float(k) / float(M);
-    return exp(-alpha * x * x);
-}
-
-// sum over the layer's two harmonics of sigma_k a_k(d) D_k; d is the receiver's depth (the
-// caller has subtracted its offset), D the filtered basis of that layer.
-float csm_layer_sum(float d, vec4 D, int layer, int M, float alpha) {
-    float d1 = csm_receiver_depth(d);
-    float s = 0.0;
-    for (int j = 0; j < 2; ++j) {
-        int k = 2 * layer + 1 + j;
-        if (k > M) break;
-        float c = csm_ck(k);
-        vec2 Dk = (j == 0) ? D.xy : D.zw;
-        // a_{2k-1} cos(c z) + a_{2k} sin(c z) = (2/c)(cos(c d) sin(c z) - sin(c d) cos(c z))
-        s += csm_damping(k, M, alpha) * (2.0 / c) * (cos(c * d1) * Dk.y - sin(c * d1) * Dk.x);
-    }
-    return s;
-}
-
-// Harmonic k's damped coefficients at receiver depth d, sigma_k (2/c_k) (cos c_k d1, sin c_k d1)
-// (d1 squeezed): the layer sums, and the empty kernel's value below, are built from them, so a
-// caller evaluating several series at one depth computes the trigonometry once.
-vec2 csm_coefficients(float d, int k, int M, float alpha) {
-    float c = csm_ck(k), d1 = csm_receiver_depth(d);
-    return csm_damping(k, M, alpha) * (2.0 / c) * vec2(cos(c * d1), sin(c * d1));
-}
-
-// One harmonic's term a_k(d) . D_k from its coefficients; D_k = (cos c_k z, sin c_k z) filtered.
+// One harmonic's term a_k(d) . D_k from its coefficients a = sigma_k (2/c_k) (cos c_k d1,
+// sin c_k d1) (d1 the squeezed receiver depth, csm_next below); D_k = (cos c_k z, sin c_k z)
+// filtered: a_{2k-1} cos(c z) + a_{2k} sin(c z) = (2/c)(cos(c d) sin(c z) - sin(c d) cos(c z)).
 float csm_term(vec2 a, vec2 Dk) {
     return a.x * Dk.y - a.y * Dk.x;
-}
-
-// What the series gives for a kernel with no caster in it (every texel at the empty map's 1.0,
-// where sin(c_k) = 0 and cos(c_k) = -1): 1/2 + sum sigma_k (2/c_k) sin(c_k d). Not exactly 1:
-// the truncated, damped series ripples about 1 on the lit side. Dividing by it makes an
-// unoccluded receiver exactly lit (the `normalise` knob; this project's addition).
-float csm_empty(float d, int M, float alpha) {
-    float d1 = csm_receiver_depth(d);
-    float s = 0.5;
-    for (int k = 1; k <= M; ++k) {
-        float c = csm_ck(k);
-        s += csm_damping(k, M, alpha) * (2.0 / c) * sin(c * d1);
-    }
-    return s;
 }
 
 // 1/2 + sum, then the scale-and-clamp of the reconstruction: sharpen about 1/2 by `scale`
@@ -100,7 +58,12 @@ float csm_finish(float sum, float scale) {
     return clamp(scale * sum + 0.5, 0.0, 1.0);
 }
 
-// The same, with the reconstruction divided by the empty kernel's value first.
+// The same, with the reconstruction divided by the empty kernel's value first: what the series
+// gives for a kernel with no caster in it (every texel at the empty map's 1.0, where sin(c_k) = 0
+// and cos(c_k) = -1), 1/2 + sum sigma_k (2/c_k) sin(c_k d), that is 1/2 plus the sum of the
+// coefficients' a.y. Not exactly 1: the truncated, damped series ripples about 1 on the lit side.
+// Dividing by it makes an unoccluded receiver exactly lit (the `normalise` knob; this project's
+// addition).
 float csm_finish_normalised(float sum, float empty, float scale) {
     return clamp(scale * ((0.5 + sum) / max(empty, 0.5) - 0.5) + 0.5, 0.0, 1.0);
 }
@@ -109,10 +72,13 @@ int csm_layers(int M) {
     return (M + 1) / 2;
 }
 
-// The coefficients a_k(d) of k = 1, 2, ... in turn, by rotation rather than a sine, a cosine
-// and an exponential each: c_k d1 = (2k - 1) pi d1, so each angle is the one before it turned by
-// 2 pi d1; and sigma_{k+1} / sigma_k = exp(-alpha (2k + 1) / M^2), each ratio the one before
-// times exp(-2 alpha / M^2). One sine/cosine pair and one exponential a pixel, whatever M.
+// The coefficients a_k(d) = sigma_k (2/c_k) (cos c_k d1, sin c_k d1) of k = 1, 2, ... in turn,
+// d the receiver's depth (the caller has subtracted its offset). Damping against Gibbs ringing:
+// sigma_k = exp(-alpha (k / M)^2) (Annen et al. 2007, sec. 4). Walked by rotation rather than a
+// sine, a cosine and an exponential each: c_k d1 = (2k - 1) pi d1, so each angle is the one
+// before it turned by 2 pi d1; and sigma_{k+1} / sigma_k = exp(-alpha (2k + 1) / M^2), each ratio
+// the one before times exp(-2 alpha / M^2). One sine/cosine pair and one exponential a pixel,
+// whatever M.
 struct CsmSeries {
     vec2 h;  // (cos c_k d1, sin c_k d1) of the next k
     vec2 turn;  // (cos 2 pi d1, sin 2 pi d1)
@@ -134,7 +100,7 @@ CsmSeries csm_series(float d, int M, float alpha) {
     return s;
 }
 
-// a_k of the series' next k (csm_coefficients(d, k, M, alpha)), then on to k + 1.
+// a_k of the series' next k, then on to k + 1.
 vec2 csm_next(inout CsmSeries s) {
     vec2 a = s.sigma * (2.0 / (CSM_PI * (2.0 * s.k - 1.0))) * s.h;
     s.h = vec2(s.h.x * s.turn.x - s.h.y * s.turn.y, s.h.y * s.turn.x + s.h.x * s.turn.y);

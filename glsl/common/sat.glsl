@@ -123,6 +123,3 @@ vec4 sat_box_mean_smooth_range(usampler2DArray sat, int layer, vec2 lo, vec2 hi,
     return sat_box_mean_at_range(sat, layer, sat_box(sat, lo, hi, scale), range);
 }
 
-vec4 sat_box_mean_smooth(usampler2DArray sat, int layer, vec2 lo, vec2 hi, float scale) {
-    return sat_box_mean_at(sat, layer, sat_box(sat, lo, hi, scale));
-}

@@ -52,10 +52,13 @@ def pareto_front(rows: list) -> list:
     return front
 
 
-def find(rows: list, method: str, **params):
+def find(rows: list, method: str, _defaults: dict | None = None, **params):
+    """The first row of `method` with these params; one it does not set counts as
+    `_defaults[name]` (else as absent)."""
+    defaults = _defaults or {}
     for row in rows:
         if row["method"] == method and comparable(row) and \
-                all(row["params"].get(k) == v for k, v in params.items()):
+                all(row["params"].get(k, defaults.get(k)) == v for k, v in params.items()):
             return row
     return None
 
@@ -156,16 +159,6 @@ def split_ms(row: dict) -> str:
     return f"per map {per_map:.0f} + per pixel {per_pixel:.0f} ms"
 
 
-def _find_with_defaults(rows: list, step: str, params: dict):
-    """The row of `step` (its method) with these params, a param it does not set at its default."""
-    knobs = get_step(step).knobs
-    for row in rows:
-        if row["method"] == step and comparable(row) and all(
-                row["params"].get(k, knobs[k].default) == v for k, v in params.items()):
-            return row
-    return None
-
-
 def soft_against_hard(rows: list) -> list[Ratio]:
     """One soft light (step 4 at the truth's light size) against one hard light (step 1) on the
     same map: as step 6 draws its brightest light (its M, blocker M and V resolution; the
@@ -179,19 +172,23 @@ def soft_against_hard(rows: list) -> list[Ratio]:
              ("at step 4's defaults", {"M": fs["M"].default, "blocker_M": fs["blocker_M"].default,
                                        "soft_resolution": fs["soft_resolution"].default}, None))
     for what, knobs, bound in cases:
-        soft = _find_with_defaults(rows, "filter_size", {**knobs, "light_size": 1.0})
+        # A point of step 4's M sweep leaves soft_resolution unset: at the step's default.
+        soft = find(rows, "filter_size", {"soft_resolution": fs["soft_resolution"].default},
+                    **knobs, light_size=1.0)
+        res = knobs["soft_resolution"]
         settings = (f"M = {knobs['M']}, blocker M = {knobs['blocker_M']}, V at "
-                    f"{'every pixel' if knobs['soft_resolution'] == 'full' else knobs['soft_resolution'] + ' resolution'}")
+                    + ("every pixel" if res == "full" else f"{res} resolution"))
         name = f"one soft light {what} (step 4, {settings}) / one hard light (step 1)"
         hard = soft and find(rows, "shadow_map", shadow_map_size=soft["params"]["shadow_map_size"])
-        value = soft["gpu_ms"] / hard["gpu_ms"] if hard else None
-        detail = hard and (f"{soft['gpu_ms']:.1f} ms ({split_ms(soft)}) / {hard['gpu_ms']:.1f} ms "
-                           f"({split_ms(hard)}) on a {soft['params']['shadow_map_size']}^2 map")
-        if bound is None:
-            out.append(Ratio(name, value, "none set", None, detail or "not measured")
-                       if value is not None else _missing(name, "none set", "a soft or a hard light's point"))
-        else:
-            out.append(_at_most(name, value, bound, detail, "a soft or a hard light's point"))
+        missing = "a soft or a hard light's point"
+        if not hard:
+            out.append(_missing(name, "none set" if bound is None else f"<= {bound:g}", missing))
+            continue
+        value = soft["gpu_ms"] / hard["gpu_ms"]
+        detail = (f"{soft['gpu_ms']:.1f} ms ({split_ms(soft)}) / {hard['gpu_ms']:.1f} ms "
+                  f"({split_ms(hard)}) on a {soft['params']['shadow_map_size']}^2 map")
+        out.append(Ratio(name, value, "none set", None, detail) if bound is None
+                   else _at_most(name, value, bound, detail, missing))
     return out
 
 

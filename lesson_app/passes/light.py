@@ -65,59 +65,54 @@ class LightPass(Pass):
         r.ctx.disable(moderngl.DEPTH_TEST)
         knobs = r.knobs_for(light)
         block = BLOCKS[knobs.values.get("soft_resolution", "full")] if self.area else 1
+        uniforms = self._uniforms(frame, knobs, block)  # the same for each of its draws
         if block > 1:
-            self._reduced(frame, acc, knobs, block)
+            self._reduced(frame, acc, uniforms, block)
         else:
-            self._draw(frame, fbo, knobs, block)
+            self._draw(frame, fbo, uniforms)
         frame.targets.update(zip(ACCUMULATORS, acc))
 
-    def _reduced(self, frame, acc, knobs, block: int) -> None:
+    def _reduced(self, frame, acc, uniforms: dict, block: int) -> None:
         """A soft light's V at one pixel of each block, then spread (light_accumulate.glsl's
-        stages): 1, the samples; 2, every pixel whose samples around it lie on its surface,
-        depth 0, the others depth 1; then stage 0's shader where the depth is 1 alone (a depth
-        test keeps the other pixels from running it at all)."""
+        stages): 1, the samples, into targets 1/block of the frame's side (shared by the lights,
+        each drawing over the last's); 2, every pixel whose samples around it lie on its
+        surface, depth 0, the others depth 1; then stage 0's shader where the depth is 1 alone
+        (a depth test keeps the other pixels from running it at all)."""
         r = self.r
-        samples = self._samples(frame, knobs, block)
+        size = (-(-frame.size[0] // block), -(-frame.size[1] // block))
+        samples = (r.pool.texture("soft_samples", size, 4, "f4"),
+                   r.pool.texture("soft_sample_points", size, 4, "f4"))
+        self._draw(frame, r.pool.framebuffer(list(samples)), uniforms, defines={"LIGHT_STAGE": 1},
+                   blend=False)
         fbo = r.pool.framebuffer(acc, r.pool.depth("soft_fallback", frame.size))
         r.ctx.enable(moderngl.DEPTH_TEST)
         try:
             fbo.depth_mask = True
             r.ctx.depth_func = "1"  # stage 2 writes every pixel's depth
-            self._draw(frame, fbo, knobs, block, samples, {"LIGHT_STAGE": 2})
+            self._draw(frame, fbo, uniforms, samples, {"LIGHT_STAGE": 2})
             fbo.depth_mask = False
             r.ctx.depth_func = "<"  # the full-screen triangle's 0.5 passes where 1 was written
-            self._draw(frame, fbo, knobs, block)
+            self._draw(frame, fbo, uniforms)
         finally:
             fbo.depth_mask = True
             r.ctx.disable(moderngl.DEPTH_TEST)
 
-    def _draw(self, frame, fbo, knobs, block: int, samples=(), defines=None) -> None:
+    def _draw(self, frame, fbo, uniforms: dict, samples=(), defines=None, blend: bool = True) -> None:
+        """One full-screen draw of the light's program (with `defines`) into `fbo`, added to what
+        it holds unless `blend` is off; `samples`: stage 1's targets, for stage 2."""
         r = self.r
         fbo.use()
-        r.ctx.enable(moderngl.BLEND)
-        r.ctx.blend_func = moderngl.ONE, moderngl.ONE
+        if blend:
+            r.ctx.enable(moderngl.BLEND)
+            r.ctx.blend_func = moderngl.ONE, moderngl.ONE
         prog = r.program(self.stages, defines)
-        set_uniforms(prog, self._uniforms(frame, knobs, block))
+        set_uniforms(prog, uniforms)
         r.bind_textures(prog, frame, UNITS)
         for unit, (name, tex) in enumerate(zip(("u_samples", "u_sample_points"), samples), SAMPLE_UNIT):
             tex.use(unit)
             prog[name].value = unit
         r.geometry.fullscreen(prog)
         r.ctx.disable(moderngl.BLEND)
-
-    def _samples(self, frame, knobs, block: int) -> tuple:
-        """Stage 1: the light's V at each block's sample pixel, with where that pixel is, into
-        targets 1/block of the frame's side (shared by the lights, each drawing over the last's)."""
-        r = self.r
-        size = (-(-frame.size[0] // block), -(-frame.size[1] // block))
-        out = (r.pool.texture("soft_samples", size, 4, "f4"),
-               r.pool.texture("soft_sample_points", size, 4, "f4"))
-        r.pool.framebuffer(list(out)).use()
-        prog = r.program(self.stages, {"LIGHT_STAGE": 1})
-        set_uniforms(prog, self._uniforms(frame, knobs, block))
-        r.bind_textures(prog, frame, UNITS)
-        r.geometry.fullscreen(prog)
-        return out
 
     def _uniforms(self, frame, knobs, block: int) -> dict:
         r, light = self.r, self.light
