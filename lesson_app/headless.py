@@ -32,6 +32,9 @@ class Job:
     time: float = 0.0
     preset: str | None = None
     scene_source: str | None = None  # the name or file the scene was loaded from (--scene)
+    # Engine options of the renderer (its attributes): the bench draws some points otherwise
+    # than the engine's defaults (hard lights one pass each, not batched), measure.renderer_for.
+    options: dict = field(default_factory=dict)
 
     @staticmethod
     def make(step: str, scene: str = "default", size: str | tuple = (960, 540), time: float = 0.0,
@@ -117,6 +120,8 @@ def own_renderer(gpu, job: Job, cache: bool = True) -> Renderer:
     global _OWN
     release_own_renderer()
     _OWN = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=cache)
+    for name, value in job.options.items():  # engine options (Job.options), as the bench sets them
+        setattr(_OWN, name, value)
     return _OWN
 
 

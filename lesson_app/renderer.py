@@ -24,6 +24,7 @@ from lesson_app.passes.filters import FilterPass
 from lesson_app.passes.compose import ComposePass
 from lesson_app.passes.depth import DepthPass
 from lesson_app.passes.gbuffer import GBufferPass
+from lesson_app.passes.hard_batch import BatchDepthPass, BatchLightPass, batches
 from lesson_app.passes.light import UNSHADOWED, LightPass
 from lesson_app.scene.format import Scene
 from lesson_app.steps import Step
@@ -70,6 +71,10 @@ class Renderer:
         # Keep each light's frustum as last fitted while the camera moves (a preview: its
         # shadow passes stay cached); the first frame without it fits them to the camera again.
         self.hold_frusta = False
+        # The hard lights at infinity whose test is the exact one, drawn as batches (one depth
+        # atlas, one screen pass: passes/hard_batch.py); off, a depth and a light pass per light
+        # (the same picture: the tests compare the two).
+        self.batch_hard_lights = True
         self.set_step(step, knobs)
 
     # -- configuration --------------------------------------------------------------------------
@@ -186,7 +191,17 @@ class Renderer:
         out = [GBufferPass(self)]
         skipped = []
         inset = None  # the debug view's shadow map: the first shadowed light's
-        for i, light in enumerate(lights):
+        batched = self.batched(lights)
+        for b in batched:
+            out += [BatchDepthPass(self, b), BatchLightPass(self, b, first=(len(out) == 1))]
+        in_batch = {l.name for b in batched for l in b.lights}
+        for b in batched:
+            for light in b.lights:
+                why = "hard light" if light.hard else "budget: too little light for a soft shadow"
+                skipped += [(f"{k}[{light.name}]", k, f"{why}: " + (
+                    f"drawn in {k}[{b.name}]" if k in ("depth", "visibility") else "exact binary test instead"))
+                    for k in (*PER_LIGHT, "visibility") if k in self.step.passes]
+        for i, light in enumerate(l for l in lights if l.name not in in_batch):
             kinds = [k for k in PER_LIGHT if k in self.step.passes] if light.casts_shadows else []
             program = self.step.program
             if not light.casts_shadows:
@@ -208,11 +223,29 @@ class Renderer:
                 {"shadow_map"} if shadow else set())
             if shadow and inset is None:
                 inset = light.name
-            out.append(LightPass(self, light, first=(i == 0), program=program,
+            out.append(LightPass(self, light, first=(len(out) == 1 + len(shadow)), program=program,
                                  reads=tuple(sorted(reads)),
                                  area=program is self.step.program and not light.hard))
         out.append(ComposePass(self, inset_light=inset, lit=bool(lights)))
         return out, skipped
+
+    def batched(self, lights: list) -> list:
+        """The batches (passes/hard_batch.py) of this frame's lights that a batch draws as their
+        own passes would: shadowed, at infinity, with hard shadows (no extent, or the budget's
+        exact test) under the step's exact test; two at least. None while the debug view shows
+        a light's own depth map."""
+        if not self.batch_hard_lights or "depth" not in self.step.passes or \
+                self.knobs.values.get("debug_view") == "shadow_map":
+            return []
+        exact = self.step.shaders.get("exact")
+        own_test = self.step.program.get("frag") == exact  # the step's test is the exact one
+        chosen = [l for l in lights if l.casts_shadows and l.distant_cap() is not None
+                  and (own_test or ("basis" in self.step.passes and exact
+                                    and (l.hard or l.name in self._hard)))]
+        if len(chosen) < 2:
+            return []
+        sizes = [int(self.knobs_for(l)["shadow_map_size"]) for l in chosen]
+        return batches(chosen, sizes)
 
     def effective_light(self, light):
         """The light as this step sees it: a light with an extent (a rect light, a directional
@@ -302,6 +335,9 @@ class Renderer:
         self._hard = {b.name for b in frame.budget if b.hard}
         frame.caster_sets = {l.name: casters_in_frustum(frame.instances, frame.frusta[l.name])
                              for l in lights if l.casts_shadows}
+        for b in self.batched(lights):  # a batch's casters: those of any of its lights
+            frame.caster_sets[b.name] = list({id(c): c for l in b.lights
+                                              for c in frame.caster_sets[l.name]}.values())
         passes, skipped = self.passes(lights)
         self.ctx.viewport = (0, 0, *self.size)
         plan = self.graph.plan(self, frame, passes)

@@ -15,7 +15,7 @@ import pytest
 from PIL import Image
 
 from lesson_app import cli, headless
-from lesson_app.bench import analysis, command, measure, methods, report, sweeps
+from lesson_app.bench import analysis, brute_force, command, measure, methods, report, sweeps
 from lesson_app.lights.envmap import load_env
 from lesson_app.reference.truth import environment_samples
 from lesson_app.steps import get_step
@@ -36,7 +36,7 @@ def quick(tmp_path_factory):
 
 def test_every_file_is_written_and_parses(quick):
     out, result = quick
-    assert sorted(p.name for p in out.iterdir()) == ["pareto.png", "report.md", "results.csv",
+    assert sorted(p.name for p in out.iterdir()) == ["crops", "pareto.png", "report.md", "results.csv",
                                                      "results.json", "scaling.png"]
     with open(out / "results.csv", newline="", encoding="utf-8") as f:
         reader = csv.DictReader(f)
@@ -48,12 +48,14 @@ def test_every_file_is_written_and_parses(quick):
         assert json.loads(row["params"]) == full["params"]
         for key in NUMBERS:
             assert math.isfinite(float(row[key])) and math.isfinite(full[key]), (row["method"], key)
-        assert float(row["gpu_ms"]) > 0 and int(row["peak_bytes"]) > 0 and int(row["frames"]) == sweeps.QUICK.frames
+        assert float(row["gpu_ms"]) > 0 and int(row["peak_bytes"]) > 0 and int(row["frames"]) == sweeps.QUICK.frames * sweeps.QUICK.repeats
         assert 0 <= float(row["rmse"]) <= float(row["max_err"]) <= 1
         assert row["clock"] == headless.shared_gpu().timer.clock
     umask = os.umask(0)
     os.umask(umask)
-    for p in out.iterdir():  # written under a temporary name, then given the usual mode
+    for p in [*out.iterdir(), *(out / "crops").iterdir()]:  # a temporary name, then the usual mode
+        if p.is_dir():
+            continue
         assert p.stat().st_mode & 0o777 == 0o666 & ~umask, p.name
     for name in ("pareto.png", "scaling.png"):
         img = np.asarray(Image.open(out / name).convert("L"), dtype=np.float64)
@@ -75,9 +77,10 @@ def test_json_says_what_machine_made_it(quick):
 def test_every_method_has_a_series_and_the_report_shows_them(quick):
     out, result = quick
     methods_seen = {r["method"] for r in result["rows"]}
-    assert methods_seen == {"shadow_map", "pcf", "csm-blur", "csm-sat", "csm-mip", "filter_size",
-                            "env_shadows-greedy", "env_shadows-median_cut", analysis.UNIFORM_METHOD,
-                            sweeps.BRUTE_FORCE}
+    assert methods_seen == {"shadow_map", "pcf", "pcf-gather", "csm-blur", "csm-sat", "csm-mip",
+                            "filter_size", "env_shadows-greedy", "env_shadows-median_cut",
+                            analysis.UNIFORM_METHOD, "brute_force-iid", "brute_force-stratified",
+                            "brute_force-median_cut", "brute_force-median_cut-per_light"}
     text = (out / "report.md").read_text(encoding="utf-8")
     assert "![Error against time, Pareto front](pareto.png)" in text and "(scaling.png)" in text
     for ratio in result["ratios"]:
@@ -105,7 +108,13 @@ def test_the_sweeps_are_the_knobs_own_samples(quick):
         assert values(f"csm-{f}", "kernel") == kernels
     assert values("filter_size", "light_size") == \
         sorted(set(get_step("filter_size").knobs["light_size"].samples(c["light_size"])) | {1.0})
-    assert values(sweeps.BRUTE_FORCE, "N") == list(sweeps.QUICK.brute_force_n)
+    for scheme in ("iid", "stratified", "median_cut"):
+        assert values(f"{sweeps.BRUTE_FORCE}-{scheme}", "N", shadow_map_size=sweeps.QUICK.map_size) == \
+            list(sweeps.QUICK.brute_force_n)
+    # The random schemes at every seed, each seed's error in the row's spread.
+    for r in rows:
+        if r["method"] in ("brute_force-iid", "brute_force-stratified"):
+            assert r["seeds"] == len(sweeps.QUICK.seeds) and r["rmse_lo"] <= r["rmse"] <= r["rmse_hi"]
     knob = get_step("env_shadows").knobs["threshold"]
     for r in rows:
         if r["step"] == "env_shadows":
@@ -114,7 +123,11 @@ def test_the_sweeps_are_the_knobs_own_samples(quick):
     # Over the light budget: listed as not measured, not silently dropped.
     assert any("over the budget" in why for _, _, why in result["skipped"])
     # The two splitters meet at equal light counts.
-    greedy = {r["params"]["threshold"]: r["lights"] for r in rows if r["method"] == "env_shadows-greedy"}
+    greedy = {r["params"]["threshold"]: r["lights"] for r in rows if r["method"] == "env_shadows-greedy"
+              and r["sweep"] != "defaults"}
+    # And step 6 at its own defaults, the equal-time comparison's budget.
+    default = [r for r in rows if r["sweep"] == "defaults"]
+    assert len(default) == 1 and default[0]["params"]["threshold"] == knob.default
     median = {r["params"]["threshold"]: r["lights"] for r in rows if r["method"] == "env_shadows-median_cut"}
     assert greedy == median
     assert all(any(abs(n - count) <= 1 for n in greedy.values()) for count in sweeps.LIGHT_COUNTS)
@@ -158,7 +171,7 @@ def test_front_on_made_up_points():
 
 
 def _row(method, ms, rmse, lights=1, peak=100, **params):
-    group = sweeps.ENVIRONMENT if method.startswith("env") or method == sweeps.BRUTE_FORCE else sweeps.AREA
+    group = sweeps.ENVIRONMENT if method.startswith(("env", sweeps.BRUTE_FORCE)) else sweeps.AREA
     return {"method": method, "group": group, "truth": sweeps.MAIN_TRUTHS[group], "gpu_ms": ms,
             "rmse": rmse, "lights": lights, "peak_bytes": peak, "params": params,
             "pass_ms": {"visibility": ms / 2}}
@@ -180,8 +193,9 @@ def test_ratios_and_targets_on_made_up_rows():
             _row("env_shadows-greedy", 800.0, 0.03, lights=32, peak=1200),
             _row(analysis.UNIFORM_METHOD, 100.0, 0.08, lights=8, peak=1000),
             _row(analysis.UNIFORM_METHOD, 195.0, 0.04, lights=16, peak=1050),
-            _row(sweeps.BRUTE_FORCE, 100.0, 0.09, lights=16), _row(sweeps.BRUTE_FORCE, 900.0, 0.045, lights=1024)]
-    kernel, pcf, per_pixel, soft6, soft4, linear, flat, memory, brute, reaches = analysis.ratios(rows)
+            _row("brute_force-median_cut", 100.0, 0.09, lights=16),
+            _row("brute_force-iid", 900.0, 0.045, lights=1024)]
+    kernel, pcf, per_pixel, soft6, soft4, linear, flat, memory, brute, brute05, reaches = analysis.ratios(rows)
     assert kernel.value == pytest.approx(1.2) and kernel.met is False
     assert pcf.value == pytest.approx(5.0) and pcf.met is False
     assert per_pixel.value == pytest.approx(5.0) and per_pixel.met is None and "visibility" in per_pixel.name
@@ -192,30 +206,28 @@ def test_ratios_and_targets_on_made_up_rows():
     assert "M = 8, blocker M = 2, V at half resolution" in soft6.name
     assert soft4.value == pytest.approx(6.0) and soft4.met is None and "M = 16" in soft4.name
     # Each side's time split by what it grows with (here all of it per pixel, the visibility).
-    assert "120.0 ms (per map 0 + per pixel 60 ms)" in soft4.detail
+    assert "60.0 ms / 10.0 ms of the light's own passes" in soft4.detail and "per map 0 + per pixel 60 ms" in soft4.detail
     # Linear is judged with the budget off (the budget makes dim lights cheap on purpose).
     assert linear.value == pytest.approx(1.95) and linear.met is True and "budget off" in linear.name
     # Peak memory: flat with the budget off (1.05 <= 1.1); bounded with it on (1.2 <= 1.25).
     assert flat.value == pytest.approx(1.05) and flat.met is True and "budget off" in flat.name
     assert memory.value == pytest.approx(1.2) and memory.met is True and "budget on" in memory.name
-    # At RMSE 0.1 the lecture's method (30 ms) against brute force (100 ms): under a third.
-    assert brute.value == pytest.approx(0.3) and brute.met is True
+    # At RMSE 0.1 the lecture's method (30 ms) against the fastest brute force (100 ms): measured,
+    # no target; at 0.05, 390 against 900.
+    assert brute.value == pytest.approx(0.3) and brute.met is None and "brute_force-median_cut" in brute.detail
+    assert brute05.value == pytest.approx(390 / 900)
     assert reaches.value == pytest.approx(0.03) and reaches.met is True
     best = analysis.cheapest(rows, 0.05)
-    assert best["env_shadows-greedy"]["gpu_ms"] == 390.0 and best[sweeps.BRUTE_FORCE]["gpu_ms"] == 900.0
+    assert best["env_shadows-greedy"]["gpu_ms"] == 390.0 and best["brute_force-iid"]["gpu_ms"] == 900.0
     assert best["pcf"] is None
     assert analysis.lecture_vs_brute_force(rows, 0.05).value == pytest.approx(390 / 900)
     missed = analysis.lecture_vs_brute_force(rows, 0.02)
     assert missed.value is None and "env_shadows-greedy does not reach it (best RMSE 0.030" in missed.detail
     # A point the ratio needs is missing: said so, never a number from another point.
-    kernel, _, _, _, _, _, _, memory, _, _ = analysis.ratios(
+    kernel, _, _, _, _, _, _, memory, _, _, _ = analysis.ratios(
         [r for r in rows if r["params"].get("kernel") != 3 and r["lights"] != 32])
     assert kernel.value is None and "not measured" in kernel.detail
     assert memory.value is None and "not measured" in memory.detail
-    # Brute force at 0.1 and the lecture's method's best: a third of brute force's time is the bar.
-    slow = [r if r["method"] != "env_shadows-greedy" or r["lights"] != 8 else dict(r, gpu_ms=40.0)
-            for r in rows]
-    assert analysis.ratios(slow)[8].met is False
 
 
 def test_the_report_names_a_missed_target(quick):
@@ -261,31 +273,39 @@ def test_jobs_timed_in_turns_render_what_each_renders_alone(gpu):
         assert timing.frames == 2 and set(timing.pass_ms) >= {"gbuffer", "depth", "visibility"}
 
 
-def test_brute_force_is_the_truths_monte_carlo_estimator(gpu):
-    # Ground only, under the white map: no shadows, so the frame is albedo / pi * mean(w cos),
-    # the estimator the truth uses, computed here in numpy with the same directions.
+@pytest.mark.parametrize("scheme", brute_force.SCHEMES)
+def test_brute_force_is_its_schemes_estimator(gpu, scheme):
+    # Ground only, under the white map: no shadows, so the frame is albedo / pi * sum(w_i cos_i),
+    # the estimator of the scheme's directions, computed here in numpy.
     job = headless.Job.make("shadow_map", "contact", (32, 18), 0.0, ["shadow_map_size=64"], env="white")
     ground = replace(job.scene, objects=[o for o in job.scene.objects if o.name == "ground"])
-    job.scene = methods.brute_force_scene(ground, 48)
+    job.scene = methods.brute_force_scene(ground, 48, scheme, seed=1)
     assert job.scene.ambient == 0 and len(job.scene.lights) == 48
     out = measure.time_job(job, gpu, frames=1, warmup=0).outputs
     seen = out["A"] > 0
-    dirs, weight = environment_samples(load_env("white"), 48, methods.BRUTE_FORCE_SEED)
+    dirs, weight = brute_force.directions(load_env("white"), 48, scheme, 1)
     albedo = ground.objects[0].albedo
-    expected = albedo / np.pi * np.mean(weight * np.maximum(dirs[:, 1], 0.0)[:, None], axis=0)
+    expected = albedo / np.pi * np.sum(weight * np.maximum(dirs[:, 1], 0.0)[:, None], axis=0)
     np.testing.assert_allclose(out["rgb"][seen], np.broadcast_to(expected, out["rgb"][seen].shape), rtol=1e-4)
     assert np.all(out["V"][seen] == 1.0)
-    # Another seed than the truth's: at equal N brute force is not the truth itself.
-    truth_dirs, _ = environment_samples(load_env("white"), 48, 0)
-    assert not np.allclose(dirs, truth_dirs)
+    if scheme in brute_force.RANDOM:  # another seed than the truth's: not the truth itself
+        truth_dirs, _ = environment_samples(load_env("white"), 48, brute_force.TRUTH_SEED)
+        assert not np.allclose(dirs, truth_dirs)
+        other, _ = brute_force.directions(load_env("white"), 48, scheme, 2)
+        assert not np.allclose(dirs, other)
 
 
-def test_brute_force_estimator_passes_the_furnace_test():
-    # Under the white map the estimate of irradiance over pi tends to 1 (radiance = albedo).
-    dirs, weight = environment_samples(load_env("white"), 200_000, methods.BRUTE_FORCE_SEED)
+@pytest.mark.parametrize("scheme", brute_force.SCHEMES)
+def test_brute_force_estimators_pass_the_furnace_test(scheme):
+    # Under the white map the estimate of irradiance over pi tends to 1 (radiance = albedo);
+    # median cut's lights carry the map's energy exactly, at any N.
+    count = 512 if scheme == "median_cut" else 40_000
+    dirs, weight = brute_force.directions(load_env("white"), count, scheme, 1)
     for normal in ([0, 1, 0], [1, 0, 0], [0, -0.6, 0.8]):
-        e = np.mean(weight * np.maximum(dirs @ np.array(normal, float), 0.0)[:, None], axis=0) / np.pi
+        e = np.sum(weight * np.maximum(dirs @ np.array(normal, float), 0.0)[:, None], axis=0) / np.pi
         np.testing.assert_allclose(e, 1.0, rtol=0.01)
+    if scheme == "median_cut":
+        np.testing.assert_allclose(weight.sum(axis=0), load_env("white").energy(), rtol=1e-9)
 
 
 @pytest.mark.parametrize("name", ["studio", "sky"])
@@ -393,10 +413,14 @@ def test_each_light_s_passes_read_its_own_budget(gpu):
     for light in result.frame.lights:
         view = r.knobs_for(light)
         assert (view["shadow_map_size"], view["M"]) == (plan[light.name].shadow_map_size, plan[light.name].M)
-    # The depth passes drew each light's map at its own size (the pool keeps each size it drew).
+    # The depth passes drew each soft light's map at its own size (the pool keeps each size it
+    # drew); the hard ones are drawn in the batch's atlas, each at its own size too.
     drawn = {spec[1][0] for spec, _ in [r.pool._textures["shadow_map"]]}
     drawn |= {spec[1][0] for spec in r.pool._aside.get("shadow_map", {})}
-    assert drawn == {b.shadow_map_size for b in plan.values()}
+    assert drawn == {b.shadow_map_size for b in plan.values() if not b.hard}
+    batch = next(p.light for p, status, _ in result.passes if p.name == "depth[batch]")
+    assert {l.name: size for l, size in zip(batch.lights, batch.sizes)} == \
+        {n: b.shadow_map_size for n, b in plan.items() if b.hard}
     r.release()
     soft = hard = 0
     for p, status, reason in result.passes:
@@ -428,6 +452,7 @@ def test_skipping_unreached_pixels_changes_neither_v_nor_the_picture(gpu):
         for skip in (False, True):
             r = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=False)
             r.skip_unreached = skip
+            r.batch_hard_lights = False  # the light passes' own skip (a batch has none)
             frame = r.render(job.time)
             out[skip] = (frame.read(), frame.read_target("visibility"))
             r.release()

@@ -99,7 +99,7 @@ def test_knobs_and_presets_given_to_show():
 
 def test_the_divider_moves_the_split():
     view = compare("pcf", "csm", size=SIZE)
-    assert view.divider is not None and set(view.controls) == set(get_step("csm").knobs)
+    assert view.divider is not None and set(view.controls) == set(get_step("csm").knobs) | set(get_step("pcf").knobs)
     view.set(M=1)  # CSM with one term: visibly unlike PCF, so the seam shows where it is
     pcf, csm = (r.srgb8() for r in view.live.results)
     renders = view.live.renders

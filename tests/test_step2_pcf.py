@@ -39,3 +39,18 @@ def test_gaussian_kernel_is_normalised_and_softer_inside(gpu):
     # Where the box filter sees no edge (V = 1 or 0), the Gaussian agrees.
     flat = (box.outputs["V"] == 1) | (box.outputs["V"] == 0)
     assert np.abs(gauss.outputs["V"][flat] - box.outputs["V"][flat]).max() < 1e-5
+
+
+@pytest.mark.parametrize("k, shape", [(1, "box"), (3, "box"), (9, "gaussian"), (21, "box")])
+def test_gathered_reads_give_the_same_v(gpu, k, shape):
+    """PCF as engines write it (knob gather: textureGather's 2 x 2 footprints, the last row and
+    column of an odd kernel weighted 0) sums the same tests with the same weights as the loop
+    over texels, edge clamping included (a 64^2 map puts kernels past its border)."""
+    out = {}
+    for gather in ("false", "true"):
+        job = headless.Job.make("pcf", "default", (160, 90), 0.7,
+                                [f"kernel={k}", f"kernel_shape={shape}", "shadow_map_size=64",
+                                 f"gather={gather}"])
+        out[gather] = headless.render(job).outputs["V"]
+    assert np.abs(out["true"] - out["false"]).max() <= 1e-5
+    assert out["false"].min() < 0.9  # a shadow is there to compare

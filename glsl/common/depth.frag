@@ -7,4 +7,9 @@ out float out_depth;
 
 void main() {
     out_depth = (v_view_z - u_light_near) / (u_light_far - u_light_near);
+#ifdef WRITE_DEPTH
+    // Into a depth attachment (passes/hard_batch.py's atlas, read by hardware comparison): the
+    // same linear depth, which the depth test then orders as well.
+    gl_FragDepth = out_depth;
+#endif
 }

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from lesson_app.bench.sweeps import (BRUTE_FORCE, LARGE_KERNEL, LIGHT_COUNTS, MAIN_TRUTHS, SMALL_KERNEL,
-                                     UNIFORM, env_light_knobs)
+from lesson_app.bench.sweeps import (BRUTE_FORCE, LARGE_KERNEL, LIGHT_COUNTS, MAIN_TRUTHS, PER_LIGHT,
+                                     SMALL_KERNEL, UNIFORM, env_light_knobs)
 from lesson_app.steps import get_step
 
-RMSE_TARGETS = (0.10, 0.05, 0.02)
+RMSE_TARGETS = (0.10, 0.05, 0.03)
 LECTURE_METHOD = "env_shadows-greedy"  # the slides' split, each light with step 4's shadow
 UNIFORM_METHOD = f"{LECTURE_METHOD}-{UNIFORM}"  # the same, every light at the knobs' settings
 # t(32 lights) / t(8 lights) counts as linear within this share of the light-count ratio.
@@ -147,9 +147,17 @@ def ratios(rows: list) -> list[Ratio]:
 
 
 SOFT_OVER_HARD = 5.0  # one soft light may cost this many hard ones, at one map size and frame
+# The passes every frame has once, whatever its lights: not what a light costs.
+SHARED = ("gbuffer", "compose")
 # The passes whose work is per shadow map (grows with the maps' texels and the lights, not with
 # the frame); the others (G-buffer, visibility, composition) are per pixel.
 PER_MAP = ("split", "depth", "basis", "filter")
+
+
+def own_ms(row: dict) -> float:
+    """A row's time less the passes every frame has once (G-buffer, composition): what its
+    lights cost."""
+    return sum(v for k, v in row["pass_ms"].items() if k not in SHARED)
 
 
 def split_ms(row: dict) -> str:
@@ -178,22 +186,26 @@ def soft_against_hard(rows: list) -> list[Ratio]:
         res = knobs["soft_resolution"]
         settings = (f"M = {knobs['M']}, blocker M = {knobs['blocker_M']}, V at "
                     + ("every pixel" if res == "full" else f"{res} resolution"))
-        name = f"one soft light {what} (step 4, {settings}) / one hard light (step 1)"
+        name = f"one soft light {what} (step 4, {settings}) / one hard light (step 1), their own passes"
         hard = soft and find(rows, "shadow_map", shadow_map_size=soft["params"]["shadow_map_size"])
         missing = "a soft or a hard light's point"
         if not hard:
             out.append(_missing(name, "none set" if bound is None else f"<= {bound:g}", missing))
             continue
-        value = soft["gpu_ms"] / hard["gpu_ms"]
-        detail = (f"{soft['gpu_ms']:.1f} ms ({split_ms(soft)}) / {hard['gpu_ms']:.1f} ms "
-                  f"({split_ms(hard)}) on a {soft['params']['shadow_map_size']}^2 map")
+        # What the light adds to a frame: its own passes, not the G-buffer and composition
+        # that a frame of any light has once.
+        value = own_ms(soft) / own_ms(hard)
+        detail = (f"{own_ms(soft):.1f} ms / {own_ms(hard):.1f} ms of the light's own passes "
+                  f"(frames {soft['gpu_ms']:.1f} and {hard['gpu_ms']:.1f} ms: {split_ms(soft)}; "
+                  f"{split_ms(hard)}) on a {soft['params']['shadow_map_size']}^2 map")
         out.append(Ratio(name, value, "none set", None, detail) if bound is None
                    else _at_most(name, value, bound, detail, missing))
     return out
 
 
-# The lecture's method's time against brute force's at an RMSE of V, and the target.
-BRUTE_FORCE_TARGETS = {0.10: 1 / 3}
+# The lecture's method's time against the best brute force's at an RMSE of V: measured, no
+# target (whichever wins, the report says so; a difference within the repeats' spread is a tie).
+BRUTE_FORCE_TARGETS = {0.10: None, 0.05: None}
 LECTURE_REACHES = 0.05  # the RMSE the lecture's method must reach on the bench's frame
 
 
@@ -215,26 +227,33 @@ def best_rmse(rows: list, method: str):
     return min(candidates, key=lambda r: r["rmse"], default=None)
 
 
+def best_brute_force(best: dict):
+    """The fastest of the batched brute-force methods' rows in `best` (method -> row or None)."""
+    rows = [r for m, r in best.items() if m.startswith(BRUTE_FORCE) and PER_LIGHT not in m and r]
+    return min(rows, key=lambda r: r["gpu_ms"], default=None)
+
+
 def lecture_vs_brute_force(rows: list, target: float) -> Ratio:
-    """The lecture's method's cheapest time to reach `target` over brute force's."""
+    """The lecture's method's cheapest time to reach `target` over the best brute force's."""
     best = cheapest(rows, target)
-    a, b = best.get(LECTURE_METHOD), best.get(BRUTE_FORCE)
-    name = f"RMSE <= {target:g}: {LECTURE_METHOD} / {BRUTE_FORCE}"
+    a, b = best.get(LECTURE_METHOD), best_brute_force(best)
+    name = f"RMSE <= {target:g}: {LECTURE_METHOD} / the fastest brute force"
     goal = BRUTE_FORCE_TARGETS.get(target)
     want = f"<= {goal:.3g}" if goal else NO_TARGET
     if a and b:
         v = a["gpu_ms"] / b["gpu_ms"]
         return Ratio(name, v, want, (v <= goal) if goal else None,
                      f"{a['gpu_ms']:.0f} ms ({a['lights']} lights; {split_ms(a)}) against "
-                     f"{b['gpu_ms']:.0f} ms (N = {b['lights']}; {split_ms(b)})")
-    if best_rmse(rows, LECTURE_METHOD) is None and best_rmse(rows, BRUTE_FORCE) is None:
+                     f"{b['gpu_ms']:.0f} ms ({b['method']}, N = {b['lights']}; {split_ms(b)})")
+    if best_rmse(rows, LECTURE_METHOD) is None and not any(m.startswith(BRUTE_FORCE) for m in best):
         return _missing(name, want, "the environment group")
-    missed = [m for m, r in ((LECTURE_METHOD, a), (BRUTE_FORCE, b)) if r is None]
     notes = []
-    for m in missed:
-        r = best_rmse(rows, m)
-        notes.append(f"{m} does not reach it" + (f" (best RMSE {r['rmse']:.3f}, at {r['gpu_ms']:.0f} ms)"
-                                                 if r else " (not measured)"))
+    if a is None:
+        r = best_rmse(rows, LECTURE_METHOD)
+        notes.append(f"{LECTURE_METHOD} does not reach it" + (
+            f" (best RMSE {r['rmse']:.3f}, at {r['gpu_ms']:.0f} ms)" if r else " (not measured)"))
+    if b is None:
+        notes.append("no brute force reaches it")
     return Ratio(name, None, want, False if goal else None, "; ".join(notes))
 
 

@@ -63,7 +63,8 @@ def run(args) -> dict:
     from tqdm import tqdm
 
     from lesson_app import headless
-    from lesson_app.bench import analysis, measure, methods, plots, report, sweeps
+    from lesson_app.bench import (analysis, comparisons, measure, methods, plots, report,
+                                  report_comparisons, sweeps)
     from lesson_app.lights.envmap import load_env
     from lesson_app.resources import display_path
 
@@ -81,12 +82,13 @@ def run(args) -> dict:
     plan = sweeps.only(sweeps.build(config, env), group)
     gpu = headless.shared_gpu()
     about = report.machine(gpu)  # at the start: the date and load the run began with
+    load = report.LoadSampler()
 
     static_jobs = [headless.Job.make(step, "contact", config.size, config.time,
                                      [f"shadow_map_size={config.map_size}"] if config.map_size else [])
                    for step in ("shadow_map", "pcf", "csm", "filter_size")
                    if group in (None, sweeps.STATIC)]
-    frames = config.frames * len(plan.points)
+    frames = config.frames * config.repeats * len(plan.points)
     bar = tqdm(total=len(plan.truths) + frames + len(static_jobs), unit="frame", desc="bench",
                file=sys.stderr, disable=None, dynamic_ncols=True)
     truths = {}
@@ -97,18 +99,30 @@ def run(args) -> dict:
     batches: dict = {}
     for point in plan.points:
         batches.setdefault(point.batch, []).append(point)
-    rows = []
+    rows, kept = [], []
     for name, points in batches.items():
         bar.set_postfix_str(f"{name}: {len(points)} points")
+        load.sample()
         jobs = [methods.job_of(p, config, args.scene, args.env) for p in points]
-        timings = measure.time_jobs(jobs, gpu, config.frames, config.warmup, tick=bar.update)
+        timings = measure.time_jobs(jobs, gpu, config.frames, config.warmup, tick=bar.update,
+                                    repeats=config.repeats)
         for point, timing in zip(points, timings):
+            keep: dict = {}
+            truth = truths[point.truth]
+            scores = [measure.score(timing.outputs, truth, keep)]
+            for seed in point.seeds[1:]:  # the other seeds' error (the time is the first's)
+                job = methods.job_of(point, config, args.scene, args.env, seed=seed)
+                scores.append(measure.score(measure.render_once(job, gpu), truth))
+            lo, hi = timing.spread
             rows.append({"method": point.method, "group": point.group, "step": point.step,
                          "params": point.params, "sweep": point.sweep, "lights": timing.lights,
-                         "gpu_ms": timing.gpu_ms, "wall_ms": timing.wall_ms, "clock": timing.clock,
-                         **measure.score(timing.outputs, truths[point.truth]),
+                         "gpu_ms": timing.gpu_ms, "gpu_ms_lo": lo, "gpu_ms_hi": hi,
+                         "repeats_ms": timing.repeats, "wall_ms": timing.wall_ms, "clock": timing.clock,
+                         **measure.combine(scores),
                          "peak_bytes": timing.peak_bytes, "frames": timing.frames,
                          "truth": point.truth, "batch": point.batch, "pass_ms": timing.pass_ms})
+            kept.append(keep)
+    load.sample()
     static = []
     for job in static_jobs:
         bar.set_postfix_str(f"static {job.step.id}")
@@ -129,6 +143,8 @@ def run(args) -> dict:
         f" --out {args.out}"
     meta = {"command": command, "quick": bool(args.quick), "only": group, "machine": about,
             "load_average_end": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+            "load_samples": load.samples, "provenance": report.provenance(),
+            "repeats": config.repeats,
             "size": list(config.size), "scene": env_job.scene.name, "env": env.name,
             "time": config.time, "frames": config.frames, "warmup": config.warmup,
             "truths": {k: {"group": t.group, "step": t.step, "knobs": dict(t.knobs),
@@ -139,12 +155,16 @@ def run(args) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     plots.pareto(rows, sorted(front), folder / "pareto.png", args.quick, subtitle)
     plots.scaling(rows, folder / "scaling.png", args.quick, subtitle)
+    comparison = comparisons.compute(rows)
+    crops = report_comparisons.save_crops(folder, rows, kept, truths, comparison)
     meta["seconds"] = round(time.perf_counter() - started, 1)
     report.write_files(folder, {
         "results.csv": report.csv_text(rows),
-        "results.json": report.results_json(meta, rows, ratios, targets, static, plan.skipped),
-        "report.md": report.markdown(meta, rows, ratios, targets, static, plan.skipped)})
+        "results.json": report.results_json(meta, rows, ratios, targets, static, plan.skipped,
+                                            comparisons.as_json(comparison)),
+        "report.md": report.markdown(meta, rows, ratios, targets, static, plan.skipped,
+                                     comparison, crops)})
     print(f"wrote results.csv, results.json, pareto.png, scaling.png and report.md to "
           f"{display_path(folder)} ({len(rows)} points, {meta['seconds']:.0f} s)")
     return {"meta": meta, "rows": rows, "ratios": ratios, "targets": targets, "static": static,
-            "skipped": plan.skipped}
+            "skipped": plan.skipped, "comparison": comparison}

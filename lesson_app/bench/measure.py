@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from lesson_app.headless import FRAME_STEP, Job
 from lesson_app.renderer import Renderer
@@ -24,7 +24,7 @@ PASS_KINDS = ("split", "gbuffer", "depth", "basis", "filter", "visibility", "com
 
 @dataclass
 class Timing:
-    gpu_ms: float
+    gpu_ms: float  # the median over the repeats of each repeat's median frame
     wall_ms: float
     pass_ms: dict  # kind -> median ms per frame
     clock: str
@@ -32,6 +32,12 @@ class Timing:
     frames: int
     lights: int
     outputs: dict  # the last frame's rgb, V, A, P, E
+    repeats: list = field(default_factory=list)  # each repeat's median gpu_ms, in order
+
+    @property
+    def spread(self) -> tuple[float, float]:
+        """(lowest, highest) of the repeats' medians: what another run may give."""
+        return (min(self.repeats), max(self.repeats)) if self.repeats else (self.gpu_ms, self.gpu_ms)
 
 
 def by_kind(ms: dict) -> dict:
@@ -43,29 +49,42 @@ def by_kind(ms: dict) -> dict:
     return out
 
 
-def time_jobs(jobs: list, gpu, frames: int, warmup: int, tick=None) -> list[Timing]:
+def renderer_for(job: Job, gpu, cache: bool = False) -> Renderer:
+    """The job's renderer, with the engine options it names (`Job.options`: e.g. the hard
+    lights drawn one pass each, not batched)."""
+    r = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=cache)
+    for name, value in getattr(job, "options", {}).items():
+        if not hasattr(r, name):
+            raise AttributeError(f"the renderer has no option {name}")
+        setattr(r, name, value)
+    return r
+
+
+def time_jobs(jobs: list, gpu, frames: int, warmup: int, tick=None, repeats: int = 1) -> list[Timing]:
     """Time several jobs in turns: each renders its warm-up frames, then frame i of every job
-    is rendered before frame i + 1 of any. On a machine whose load changes (a shared CPU), a
-    slow minute then slows every job of the batch alike, and their ratios hold. `tick()` is
-    called after each measured frame (the progress bar)."""
+    is rendered before frame i + 1 of any, `frames` frames a repeat, `repeats` times. On a
+    machine whose load changes (a shared CPU), a slow minute then slows every job of the batch
+    alike, and their ratios hold; each repeat's median says how much one run's figure moves.
+    `tick()` is called after each measured frame (the progress bar)."""
     renderers, samples, last = [], [[] for _ in jobs], [None] * len(jobs)
     try:
         for job in jobs:
-            renderers.append(Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=False))
+            renderers.append(renderer_for(job, gpu))
             for _ in range(warmup):
                 renderers[-1].render(job.time)
                 gpu.ctx.finish()
-        for _ in range(frames):
-            for j, (job, r) in enumerate(zip(jobs, renderers)):
-                t0 = time.perf_counter()
-                frame = r.render(job.time)
-                gpu.ctx.finish()
-                wall = (time.perf_counter() - t0) * 1e3
-                samples[j].append((wall, sum(frame.ms.values()), by_kind(frame.ms)))
-                last[j] = frame
-                if tick:
-                    tick()
-        return [_timing(s, f, gpu, frames) for s, f in zip(samples, last)]
+        for rep in range(repeats):
+            for _ in range(frames):
+                for j, (job, r) in enumerate(zip(jobs, renderers)):
+                    t0 = time.perf_counter()
+                    frame = r.render(job.time)
+                    gpu.ctx.finish()
+                    wall = (time.perf_counter() - t0) * 1e3
+                    samples[j].append((wall, sum(frame.ms.values()), by_kind(frame.ms), rep))
+                    last[j] = frame
+                    if tick:
+                        tick()
+        return [_timing(s, f, gpu, frames * repeats) for s, f in zip(samples, last)]
     finally:
         for r in renderers:
             r.release()
@@ -76,24 +95,60 @@ def time_job(job: Job, gpu, frames: int, warmup: int) -> Timing:
 
 
 def _timing(samples: list, frame, gpu, frames: int) -> Timing:
-    walls, sums, kinds = zip(*samples)
+    walls, sums, kinds, reps = zip(*samples)
     names = [k for k in PASS_KINDS if any(k in f for f in kinds)]
-    return Timing(gpu_ms=statistics.median(sums), wall_ms=statistics.median(walls),
+    rounds = sorted(set(reps))
+    medians = [statistics.median(s for s, r in zip(sums, reps) if r == rep) for rep in rounds]
+    return Timing(gpu_ms=statistics.median(medians), wall_ms=statistics.median(walls),
                   pass_ms={k: statistics.median(f.get(k, 0.0) for f in kinds) for k in names},
                   clock=gpu.timer.clock, peak_bytes=int(frame.peak_bytes), frames=frames,
-                  lights=len(frame.lights), outputs=frame.read())
+                  lights=len(frame.lights), outputs=frame.read(), repeats=medians)
 
 
-def score(outputs: dict, truth: dict) -> dict:
+def score(outputs: dict, truth: dict, keep: dict | None = None) -> dict:
     """Errors against the truth over the pixels that receive light: on V (the columns without
-    a prefix; V lies in [0, 1], so the 0.05 of `frac_off` means the same for every method) and
-    on radiance (`rgb_`)."""
+    a prefix; V lies in [0, 1], so the 0.05 of `frac_off` means the same for every method), on
+    radiance (`rgb_`), and FLIP on the tone-mapped picture (bench/perceptual.py). `keep`, if
+    given, receives the FLIP map and the picture (the report's crops)."""
+    from lesson_app.bench.perceptual import flip_figures
     from lesson_app.reference.truth import errors
 
     v, rgb = errors(outputs, truth, "V"), errors(outputs, truth, "rgb")
+    mask = (truth["A"] > 0) & (truth["E"] > 0)
+    flip, error = flip_figures(outputs["rgb"], truth["rgb"], mask)
+    if keep is not None:
+        keep.update(flip_map=error, rgb=outputs["rgb"])
     return {"rmse": v["rmse"], "max_err": v["max_err"], "frac_off": v["frac_off"],
             "rgb_rmse": rgb["rmse"], "rgb_max_err": rgb["max_err"], "rgb_frac_off": rgb["frac_off"],
-            "pixels": v["pixels"]}
+            **flip, "pixels": v["pixels"]}
+
+
+# The figures that a random scheme's seeds spread: each reported as the median over the seeds,
+# with `<name>_lo` and `<name>_hi`, the lowest and highest.
+SPREAD = ("rmse", "rgb_rmse", "flip_mean", "flip_p95")
+
+
+def combine(scores: list[dict]) -> dict:
+    """One row's figures from each seed's: the median of each (the first seed's where there is
+    one), and the range of those that spread."""
+    out = dict(scores[0])
+    for key in scores[0]:
+        if isinstance(scores[0][key], float):
+            out[key] = float(statistics.median(s[key] for s in scores))
+    for key in SPREAD:
+        out[f"{key}_lo"] = min(s[key] for s in scores)
+        out[f"{key}_hi"] = max(s[key] for s in scores)
+    out["seeds"] = len(scores)
+    return out
+
+
+def render_once(job: Job, gpu) -> dict:
+    """The job's outputs from one frame (a seed's error, untimed)."""
+    r = renderer_for(job, gpu)
+    try:
+        return r.render(job.time).read()
+    finally:
+        r.release()
 
 
 def static_reuse(job: Job, gpu, frames: int = 10) -> dict:
@@ -101,7 +156,7 @@ def static_reuse(job: Job, gpu, frames: int = 10) -> dict:
     pass graph saves: the shadow passes run on the first frame only). The shaders are compiled
     by a frame rendered beforehand and the cache emptied after it, so that frame 1 is one of
     running every pass, not of compiling."""
-    r = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=True)
+    r = renderer_for(job, gpu, cache=True)
     try:
         r.render(job.time)
         gpu.ctx.finish()

@@ -1,61 +1,38 @@
-"""The jobs the benchmark renders, the truths it compares them with, and brute force: the
-obvious alternative to the lecture's method, N hard shadow maps from directions drawn from the
-environment map.
+"""The jobs the benchmark renders and the truths it compares them with.
 
-Brute force is the reference's own estimator done by rasterisation: the truth importance-
-samples the map (`reference.truth.environment_samples`: directions in proportion to texel
-energy, Monte Carlo weights w = L / pdf) and averages w max(N . d, 0) V over the samples. N
-directional lights of colour w / (N pi), each with a hard shadow map (step 1), add up to
-albedo / pi * mean(w cos V) under the renderer's Lambertian shading (albedo times colour times
-cos), the same sum. The directions are drawn with another seed than the truth's, so that at
-N equal to the truth's sample count brute force is not the truth itself."""
+Brute force (bench/brute_force.py) renders step 1 on the scene lit by N hard directional lights
+whose directions and colours come from the map: their sum is the irradiance estimate of the
+scheme that chose them, shaded as the truth shades the map (albedo / pi times the estimate)."""
 
 from __future__ import annotations
 
-from dataclasses import replace
-
-import numpy as np
-
-from lesson_app.bench.sweeps import BRUTE_FORCE, Config, Point, Truth, environment_light
+from lesson_app.bench import brute_force
+from lesson_app.bench.sweeps import Config, Point, Truth, environment_light
 from lesson_app.headless import Job
-from lesson_app.lights.types import DirectionalLight
-
-BRUTE_FORCE_SEED = 1  # the truth draws with seed 0
 
 
-def job_of(point: Point | Truth, config: Config, scene: str, env: str | None) -> Job:
-    """The job a point (or a truth) renders: its step and knobs on the benchmark's frame."""
+def job_of(point: Point | Truth, config: Config, scene: str, env: str | None, seed: int | None = None) -> Job:
+    """The job a point (or a truth) renders: its step and knobs on the benchmark's frame; a
+    brute-force point with its seed (default its first)."""
     knobs = [f"{k}={v}" for k, v in point.knobs]
-    uses_env = point.step in ("env_split", "env_shadows") or getattr(point, "method", "") == BRUTE_FORCE
+    bf = isinstance(point, Point) and point.brute_force
+    uses_env = point.step in ("env_split", "env_shadows") or bf
     job = Job.make(point.step, scene, config.size, config.time, knobs,
                    env=env if uses_env else None)
-    if getattr(point, "method", "") == BRUTE_FORCE:
-        job.scene = brute_force_scene(job.scene, point.lights)
+    if bf:
+        job.scene = brute_force_scene(job.scene, point.lights, point.scheme,
+                                      seed if seed is not None else (point.seeds or (1,))[0])
+    job.options = dict(getattr(point, "options", ()))
     return job
 
 
-def brute_force_lights(env_light, env, count: int, seed: int = BRUTE_FORCE_SEED) -> list[DirectionalLight]:
-    """`count` hard directional lights whose shading sums to the Monte Carlo estimate of the
-    map's irradiance (module docstring)."""
-    from lesson_app.reference.truth import environment_samples
-
-    dirs, weight = environment_samples(env, count, seed)
-    weight = weight * env_light.intensity * np.asarray(env_light.color, dtype=np.float64)
-    # The renderer shades albedo * colour * cos; the estimator is albedo / pi * mean(w cos).
-    colour = weight / (max(count, 1) * np.pi)
-    return [DirectionalLight(color=colour[i], intensity=1.0, casts_shadows=env_light.casts_shadows,
-                             direction=-dirs[i], name=f"sample{i}")
-            for i in range(len(dirs))]
-
-
-def brute_force_scene(scene, count: int, seed: int = BRUTE_FORCE_SEED):
-    """The scene lit by brute force's lights only: its own lights dropped (the environment
-    steps use the map alone) and no ambient term (the map is all the light there is)."""
+def brute_force_scene(scene, count: int, scheme: str = "stratified", seed: int = 1):
+    """The scene lit by brute force's N lights alone (bench/brute_force.scene)."""
     from lesson_app.lights.envmap import load_env
 
     env_light = environment_light(scene)
     env = load_env(env_light.map, sanitize=env_light.sanitize)
-    return replace(scene, lights=brute_force_lights(env_light, env, count, seed), ambient=0.0)
+    return brute_force.scene(scene, env_light, env, count, scheme, seed)
 
 
 def truth_outputs(truth: Truth, config: Config, scene: str, env: str | None, gpu) -> dict:

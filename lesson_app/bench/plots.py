@@ -10,13 +10,15 @@ from lesson_app.bench.sweeps import AREA, BRUTE_FORCE, ENVIRONMENT
 from lesson_app.figures import style
 from lesson_app.steps import get_step
 
-COLOURS = {"shadow_map": style.GREY, "pcf": style.ORANGE, "csm-blur": style.SKY,
+COLOURS = {"shadow_map": style.GREY, "pcf": style.ORANGE, "pcf-gather": style.YELLOW, "csm-blur": style.SKY,
            "csm-sat": style.BLUE, "csm-mip": style.GREEN, "filter_size": style.VERMILLION,
            "env_shadows-greedy": style.VERMILLION, "env_shadows-median_cut": style.PURPLE,
-           BRUTE_FORCE: style.BLACK}
-MARKERS = {"shadow_map": "s", "pcf": "o", "csm-blur": "v", "csm-sat": "^", "csm-mip": "<",
+           f"{BRUTE_FORCE}-iid": style.GREY, f"{BRUTE_FORCE}-stratified": style.BLACK,
+           f"{BRUTE_FORCE}-median_cut": style.SKY, f"{BRUTE_FORCE}-median_cut-per_light": style.ORANGE}
+MARKERS = {"shadow_map": "s", "pcf": "o", "pcf-gather": "*", "csm-blur": "v", "csm-sat": "^", "csm-mip": "<",
            "filter_size": "D", "env_shadows-greedy": "D", "env_shadows-median_cut": "P",
-           BRUTE_FORCE: "o"}
+           f"{BRUTE_FORCE}-iid": "x", f"{BRUTE_FORCE}-stratified": "o",
+           f"{BRUTE_FORCE}-median_cut": "s", f"{BRUTE_FORCE}-median_cut-per_light": "v"}
 TITLES = {AREA: "one rect area light", ENVIRONMENT: "environment map"}
 
 
@@ -54,6 +56,14 @@ def pareto(rows: list, front: list, path, quick: bool = False, subtitle: str = "
             ax.scatter([r["gpu_ms"] for r in pts], [r["rmse"] for r in pts], s=34, alpha=0.85,
                        color=COLOURS.get(method, style.GREY), marker=MARKERS.get(method, "o"),
                        label=method, zorder=3)
+            # The spread: the repeats' times, and a random scheme's seeds' RMSE.
+            ax.errorbar([r["gpu_ms"] for r in pts], [r["rmse"] for r in pts],
+                        xerr=[[r["gpu_ms"] - r.get("gpu_ms_lo", r["gpu_ms"]) for r in pts],
+                              [r.get("gpu_ms_hi", r["gpu_ms"]) - r["gpu_ms"] for r in pts]],
+                        yerr=[[r["rmse"] - r.get("rmse_lo", r["rmse"]) for r in pts],
+                              [r.get("rmse_hi", r["rmse"]) - r["rmse"] for r in pts]],
+                        fmt="none", ecolor=COLOURS.get(method, style.GREY), elinewidth=0.8,
+                        alpha=0.7, zorder=2)
         best = sorted((r for r in mine if id(r) in on_front), key=lambda r: r["gpu_ms"])
         if best:
             ax.step([r["gpu_ms"] for r in best], [r["rmse"] for r in best], where="post",
@@ -89,14 +99,16 @@ def scaling(rows: list, path, quick: bool = False, subtitle: str = "") -> None:
     fig = style.figure(13, 9.5)
     (a, b), (c, d) = fig.subplots(2, 2)
     m = get_step("csm").knobs["M"].default
-    for method in ("pcf", "csm-blur", "csm-sat", "csm-mip"):
-        pts = _series(rows, method, "kernel", **({"M": m} if method != "pcf" else {}))
+    for method in ("pcf", "pcf-gather", "csm-blur", "csm-sat", "csm-mip"):
+        pts = _series(rows, method, "kernel", **({"M": m} if not method.startswith("pcf") else {}))
         a.plot([r["params"]["kernel"] for r in pts], [r["gpu_ms"] for r in pts], marker=MARKERS[method],
-               color=COLOURS[method], label=method + ("" if method == "pcf" else f", M = {m}"))
+               color=COLOURS[method], label=method + ("" if method.startswith("pcf") else f", M = {m}"))
     a.set(xlabel="kernel k (k x k texels)", ylabel="ms per frame", yscale="log",
           title="kernel size: PCF against CSM's filters")
-    for method in ("env_shadows-greedy", "env_shadows-median_cut", BRUTE_FORCE):
-        pts = sorted((r for r in rows if r["method"] == method), key=lambda r: r["lights"])
+    for method in ("env_shadows-greedy", "env_shadows-median_cut", f"{BRUTE_FORCE}-median_cut",
+                   f"{BRUTE_FORCE}-median_cut-per_light"):
+        pts = sorted((r for r in rows if r["method"] == method and r["sweep"] in ("N", "threshold")),
+                     key=lambda r: r["lights"])
         b.plot([r["lights"] for r in pts], [r["gpu_ms"] for r in pts], marker=MARKERS[method],
                color=COLOURS[method], label=method)
     greedy = sorted((r for r in rows if r["method"] == "env_shadows-greedy"), key=lambda r: r["lights"])

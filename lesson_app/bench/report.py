@@ -18,10 +18,11 @@ from lesson_app.resources import display_path
 from lesson_app.bench.measure import PASS_KINDS
 from lesson_app.bench.sweeps import AREA, ENVIRONMENT
 
-COLUMNS = ("method", "group", "step", "params", "sweep", "lights", "gpu_ms", "wall_ms", "clock",
-           "rmse", "max_err", "frac_off", "rgb_rmse", "rgb_max_err", "rgb_frac_off", "pixels",
+COLUMNS = ("method", "group", "step", "params", "sweep", "lights", "gpu_ms", "gpu_ms_lo", "gpu_ms_hi",
+           "wall_ms", "clock", "rmse", "rmse_lo", "rmse_hi", "seeds", "max_err", "frac_off", "rgb_rmse",
+           "rgb_max_err", "rgb_frac_off", "flip_mean", "flip_p95", "pixels",
            "peak_bytes", "frames", "truth", "batch", "pareto") + tuple(f"ms_{k}" for k in PASS_KINDS)
-PACKAGES = ("lesson_app", "numpy", "moderngl", "matplotlib", "trimesh", "embreex", "tqdm")
+PACKAGES = ("lesson_app", "numpy", "moderngl", "matplotlib", "trimesh", "embreex", "tqdm", "flip-evaluator")
 
 
 def machine(gpu) -> dict:
@@ -40,6 +41,53 @@ def machine(gpu) -> dict:
             # The machine may be shared: the load says how much else ran beside the benchmark.
             "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+
+
+def provenance() -> dict:
+    """What the run measured: the commit of the checkout the package runs from (None outside
+    one; `dirty` where files differ from it) and a SHA-256 over every file of glsl/ and steps/,
+    the shaders and step declarations whose cost the numbers are (a wheel has no commit, the
+    hash still says which shaders ran)."""
+    import hashlib
+    import subprocess
+
+    from lesson_app.resources import glsl_dir, steps_dir
+
+    h = hashlib.sha256()
+    for root in (glsl_dir(), steps_dir()):
+        for path in sorted(p for p in root.rglob("*") if p.is_file()):
+            h.update(f"{root.name}/{path.relative_to(root).as_posix()}\0".encode())
+            h.update(path.read_bytes())
+    commit = dirty = None
+    try:
+        where = str(glsl_dir().parent)
+        commit = subprocess.run(["git", "-C", where, "rev-parse", "HEAD"], capture_output=True,
+                                text=True, timeout=10).stdout.strip() or None
+        if commit:
+            dirty = bool(subprocess.run(["git", "-C", where, "status", "--porcelain", "--", "glsl",
+                                         "steps", "lesson_app"], capture_output=True, text=True,
+                                        timeout=10).stdout.strip())
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return {"commit": commit, "dirty": dirty, "glsl_steps_sha256": h.hexdigest()}
+
+
+class LoadSampler:
+    """The machine's 1-minute load average sampled through a run (a shared CPU's other work
+    slows every point measured meanwhile): (seconds since the start, load) at each call."""
+
+    def __init__(self):
+        import time
+
+        self._start = time.perf_counter()
+        self.samples: list = []
+        self.sample()
+
+    def sample(self) -> None:
+        import time
+
+        if hasattr(os, "getloadavg"):
+            self.samples.append((round(time.perf_counter() - self._start, 1), os.getloadavg()[0]))
 
 
 def csv_text(rows: list) -> str:
@@ -98,13 +146,14 @@ def _verdict(r: analysis.Ratio) -> str:
 
 
 def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
-             skipped: list) -> str:
+             skipped: list, comparison: dict | None = None, crops: dict | None = None) -> str:
     m = meta["machine"]
     lines = ["# Accuracy against time", ""]
     if meta["quick"]:
         lines += ["**`--quick`**: a smaller frame, 128^2 shadow maps where a sweep keeps the map "
                   "fixed, fewer points and truth samples. It checks that the benchmark runs; its "
                   "numbers are not the benchmark's.", ""]
+    prov = meta.get("provenance") or {}
     lines += [f"Made by `{meta['command']}` on {m['date']}: {m['renderer']}, OpenGL "
               f"{m['gl_version']}, {m['platform']}, {m['cpu_count']} CPUs"
               + (f" (load average {m['load_average'][0]:.1f} at the start, {meta['load_average_end']:.1f} "
@@ -116,10 +165,12 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
                                    "around glFinish; the numbers are llvmpipe's, not a GPU's)"
                                    if m["clock"] == "wall_finish" else "") + ".", "",
               f"Frame {meta['size'][0]}x{meta['size'][1]}, scene `{meta['scene']}` at t = "
-              f"{meta['time']} s, environment map `{meta['env']}`. Each point: {meta['frames']} "
-              f"frames after {meta['warmup']} warm-up, every pass run every frame (no reuse "
+              f"{meta['time']} s, environment map `{meta['env']}`. Each point: {meta.get('repeats', 1)} "
+              f"repeats of {meta['frames']} frames after {meta['warmup']} warm-up, every pass run every frame (no reuse "
               "of shadow maps), frame by frame in turns with the other points of its batch (so "
-              "that a change in the machine's load falls on all of them alike); ms are medians, `ms` the sum of the passes, `wall` the frame "
+              "that a change in the machine's load falls on all of them alike); `ms` is the median "
+              "over the repeats of each repeat's median of the sum of the passes, its range over the "
+              "repeats beside it, `wall` the frame "
               "from the render call to glFinish. Errors are on V against the Embree truth over "
               "the pixels that receive light: "
               + "; ".join(f"{t['group']} `{k}`: {t['step']} with {t['samples']} samples"
@@ -129,7 +180,11 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
               "centre, and their error is that difference. The environment methods (step 6 "
               "with either split, and brute force: N hard shadow maps along directions drawn "
               "from the map in proportion to energy) are compared with the map "
-              "importance-sampled.", "",
+              "importance-sampled. Brute force: N hard shadow maps along directions chosen from the "
+              "map by i.i.d. importance sampling, stratified importance sampling (both at "
+              "several seeds) or median cut (bench/brute_force.py), drawn as the engine batches hard "
+              "lights (one depth atlas, one screen pass with hardware depth comparison); "
+              "`-per_light`: a depth and a light pass per light.", "",
               "![Error against time, Pareto front](pareto.png)", "",
               "![Time along each method's axis](scaling.png)", "", "## Ratios", "",
               "| ratio | this run | target | met | from |", "|---|---:|---|---|---|"]
@@ -141,6 +196,10 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
                      f"{s['rest_ms']:.1f} ms / {s['first_ms']:.1f} ms; wall {s['wall_ratio']:.2f} |")
     missed = [r for r in ratios if r.met is False]
     lines.append("")
+    if comparison is not None:
+        from lesson_app.bench import report_comparisons
+
+        lines += report_comparisons.markdown(meta, comparison, crops or {})
     if missed:
         lines += ["Targets missed in this run: " + "; ".join(
             f"{r.name} is {_fmt(r.value)}, the target {r.target}" for r in missed) + ".", ""]
@@ -158,14 +217,18 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
               "accurate). Truth: the light-size sweep compares each size with a truth of its own.",
               ""]
     for group in (AREA, ENVIRONMENT):
-        lines += [f"### {group}", "", "| method | params | lights | ms | wall | passes (ms) | RMSE "
-                  "| max | off > 0.05 | RMSE rgb | MiB | Pareto | truth |",
-                  "|---|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---|---|"]
+        lines += [f"### {group}", "", "| method | params | lights | ms | repeats' range | wall | passes (ms) | RMSE "
+                  "| seeds' range | max | off > 0.05 | RMSE rgb | FLIP mean | FLIP p95 | MiB | Pareto | truth |",
+                  "|---|---|---:|---:|---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---|---|"]
         for row in (r for r in rows if r["group"] == group):
             passes = ", ".join(f"{k} {v:.1f}" for k, v in row["pass_ms"].items())
+            seeds = (f"{row['rmse_lo']:.4f}-{row['rmse_hi']:.4f} ({row['seeds']} seeds)"
+                     if row.get("seeds", 1) > 1 else "")
             lines.append(f"| {row['method']} | {_params(row)} | {row['lights']} | {row['gpu_ms']:.1f} | "
-                         f"{row['wall_ms']:.1f} | {passes} | {row['rmse']:.4f} | {row['max_err']:.3f} | "
-                         f"{row['frac_off']:.3f} | {row['rgb_rmse']:.4f} | "
+                         f"{row.get('gpu_ms_lo', row['gpu_ms']):.1f}-{row.get('gpu_ms_hi', row['gpu_ms']):.1f} | "
+                         f"{row['wall_ms']:.1f} | {passes} | {row['rmse']:.4f} | {seeds} | {row['max_err']:.3f} | "
+                         f"{row['frac_off']:.3f} | {row['rgb_rmse']:.4f} | {row.get('flip_mean', 0):.4f} | "
+                         f"{row.get('flip_p95', 0):.4f} | "
                          f"{row['peak_bytes'] / 2**20:.1f} | {'yes' if row['pareto'] else ''} | "
                          f"{row['truth']} |")
         lines.append("")
@@ -177,8 +240,8 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
 
 
 def results_json(meta: dict, rows: list, ratios: list, targets: dict, static: list,
-                 skipped: list) -> str:
-    doc = dict(meta, rows=rows, static_reuse=static,
+                 skipped: list, comparison: dict | None = None) -> str:
+    doc = dict(meta, rows=rows, static_reuse=static, comparisons=comparison,
                ratios=[r.__dict__ for r in ratios],
                rmse_targets={f"{t:g}": {"cheapest": {m: (None if row is None else
                                                          {"params": row["params"], "gpu_ms": row["gpu_ms"],

@@ -11,13 +11,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from lesson_app.bench.brute_force import RANDOM, SCHEMES
 from lesson_app.lights.environment import DEFAULT_ENVIRONMENT
 from lesson_app.steps import get_step
 
 AREA, ENVIRONMENT, STATIC = "area", "environment", "static"
 # What `--only` picks from: the two groups of points, and the static-scene reuse check.
 GROUPS = (AREA, ENVIRONMENT, STATIC)
-BRUTE_FORCE = "brute_force"
+BRUTE_FORCE = "brute_force"  # the methods brute_force-<scheme> (bench/brute_force.py)
+# Brute force with a depth and a light pass per light (the engine's batching off): what the
+# batch saves, at a few N.
+PER_LIGHT = "per_light"
+SEEDS = (1, 2, 3, 4, 5)  # a random scheme's seeds: its error's spread (the truth draws with 0)
 # The environment step with every light at the step's map size and M (its light budget off)
 # and V at every pixel: what the per-light budget saves, measured beside it.
 UNIFORM = "uniform"
@@ -35,7 +40,8 @@ class Config:
     quick: bool
     size: tuple[int, int]
     time: float = 0.7  # the walkthrough's pose: the robot mid-step
-    frames: int = 5  # measured frames per point (the median is reported)
+    frames: int = 3  # measured frames per point and repeat (each repeat's median)
+    repeats: int = 3  # repeats, interleaved: the median of their medians, and their spread
     warmup: int = 1  # frames rendered first and not counted (shader compiles, first uploads)
     area_samples: int = 256  # stratified samples on the rect light per pixel
     env_samples: int = 2048  # importance-sampled directions of the map per pixel
@@ -43,6 +49,8 @@ class Config:
     map_size: int | None = None  # --quick: one small shadow map wherever a sweep keeps it fixed
     # Fine enough that brute force's cheapest N at an RMSE target is found, not rounded up.
     brute_force_n: tuple = (8, 16, 24, 32, 40, 48, 64, 96, 128, 256)
+    brute_force_per_light_n: tuple = (16, 64)
+    seeds: tuple = SEEDS
     counts: dict = field(default_factory=lambda: {
         "shadow_map_size": 5, "kernel": 4, "M": 3, "light_size": 4, "threshold": 5})
 
@@ -53,8 +61,9 @@ class Config:
 # included, stays near 10 minutes on 2 cores.
 FULL = Config(quick=False, size=(800, 450))
 # --quick checks that everything runs and is written (CI); its numbers are not the report's.
-QUICK = Config(quick=True, size=(96, 54), frames=3, warmup=1, area_samples=64, env_samples=256,
-               max_lights=32, map_size=128, brute_force_n=(16, 64),
+QUICK = Config(quick=True, size=(96, 54), frames=2, repeats=2, warmup=1, area_samples=64,
+               env_samples=256, max_lights=32, map_size=128, brute_force_n=(16, 64),
+               brute_force_per_light_n=(16,), seeds=SEEDS[:2],
                counts={"shadow_map_size": 3, "kernel": 2, "M": 1, "light_size": 2, "threshold": 3})
 
 
@@ -79,11 +88,18 @@ class Point:
     # Points of one batch are timed in turns, frame by frame (measure.time_jobs), so that the
     # points a ratio compares share whatever else the machine was doing meanwhile.
     batch: str = ""
+    scheme: str = ""  # brute force: how its directions are chosen (bench/brute_force.py)
+    seeds: tuple = ()  # brute force's random schemes: each seed's error; the first is timed
+    options: tuple = ()  # ((renderer attribute, value), ...): measure.renderer_for
+
+    @property
+    def brute_force(self) -> bool:
+        return self.method.startswith(BRUTE_FORCE)
 
     @property
     def params(self) -> dict:
         p = dict(self.knobs)
-        if self.method == BRUTE_FORCE:
+        if self.brute_force:
             p["N"] = self.lights
         return p
 
@@ -193,8 +209,11 @@ def build(config: Config, env) -> Plan:
     # Steps 2 and 3: the kernel, on one map for both, so that PCF and CSM compare on equal terms.
     kernels = axis("pcf", "kernel", c["kernel"], exact=(SMALL_KERNEL, LARGE_KERNEL))
     for k in kernels:
-        add(Point("pcf", "pcf", _knobs("pcf", shadow_map_size=_map(config, "csm"), kernel=k),
-                  AREA, area.key, "kernel", batch="kernel"))
+        # PCF texel by texel (the lesson's loop) and as engines write it (four texels a read).
+        for gather in (False, True):
+            add(Point("pcf-gather" if gather else "pcf", "pcf",
+                      _knobs("pcf", shadow_map_size=_map(config, "csm"), kernel=k, gather=gather),
+                      AREA, area.key, "kernel", batch="kernel"))
     default_csm_m = get_step("csm").knobs["M"].default
     for m in axis("csm", "M", c["M"], exact=(default_csm_m,)):
         # Every filter at the default M; the other orders through the summed-area table alone
@@ -237,6 +256,12 @@ def build(config: Config, env) -> Plan:
     for t in count_thresholds:
         thresholds[t] = light_count(env, t)
     env_map = _map(config, "env_shadows")
+    # Step 6 at its own defaults (its threshold, splitter, V resolution, terms): the frame a
+    # student first sees, and the time budget of the equal-time comparison.
+    t_default = get_step("env_shadows").knobs["threshold"].default
+    add(Point("env_shadows-greedy", "env_shadows", _knobs("env_shadows", shadow_map_size=env_map,
+                                                          threshold=t_default, splitter="greedy"),
+              ENVIRONMENT, env_truth.key, "defaults", light_count(env, t_default), batch=ENVIRONMENT))
     for t, n in sorted(thresholds.items()):
         for splitter in axis("env_shadows", "splitter", 0):
             knobs = _knobs("env_shadows", shadow_map_size=env_map, threshold=t, splitter=splitter)
@@ -273,9 +298,23 @@ def build(config: Config, env) -> Plan:
                                soft_resolution="full", **({} if budget else {"light_budget": False}))
                 add(Point(method, "env_shadows", knobs, ENVIRONMENT, env_truth.key, "threshold", n,
                           batch=ENVIRONMENT))
-    # Brute force: N hard shadow maps along directions drawn from the map, on the same map
-    # resolution as the lecture's method.
-    for n in config.brute_force_n:
-        add(Point(BRUTE_FORCE, "shadow_map", _knobs("shadow_map", shadow_map_size=env_map),
-                  ENVIRONMENT, env_truth.key, "N", n, batch=ENVIRONMENT))
+    # Brute force: N hard shadow maps along directions chosen from the map (each scheme; the
+    # random ones at several seeds), on the same map resolution as the lecture's method, drawn
+    # as the engine batches them (one depth atlas, one screen pass); and at a few N one pass
+    # per light, what the batch saves.
+    bf_knobs = _knobs("shadow_map", shadow_map_size=env_map)
+    for scheme in SCHEMES:
+        for n in config.brute_force_n:
+            add(Point(f"{BRUTE_FORCE}-{scheme}", "shadow_map", bf_knobs, ENVIRONMENT, env_truth.key,
+                      "N", n, batch=ENVIRONMENT, scheme=scheme,
+                      seeds=config.seeds if scheme in RANDOM else ()))
+    for n in config.brute_force_per_light_n:
+        add(Point(f"{BRUTE_FORCE}-median_cut-{PER_LIGHT}", "shadow_map", bf_knobs, ENVIRONMENT,
+                  env_truth.key, "N", n, batch=ENVIRONMENT, scheme="median_cut",
+                  options=(("batch_hard_lights", False),)))
+    # Brute force's own cost lever beside its N: the map's side (half and twice step 6's).
+    for size in (max(env_map // 2, 64), env_map * 2):
+        add(Point(f"{BRUTE_FORCE}-median_cut", "shadow_map", _knobs("shadow_map", shadow_map_size=size),
+                  ENVIRONMENT, env_truth.key, "map size", 48 if not config.quick else config.brute_force_n[-1],
+                  batch=ENVIRONMENT, scheme="median_cut"))
     return plan

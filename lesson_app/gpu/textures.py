@@ -7,11 +7,51 @@ release a texture a later pass of the frame still reads."""
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+
 import moderngl
 
 # Textures of one name at other sizes or formats kept aside, at most this many per name.
 ASIDE = 3
 _BYTES = {"f1": 1, "f2": 2, "f4": 4, "u1": 1, "u2": 2, "u4": 4, "i4": 4, "nu2": 2}
+
+
+_GL_TEXTURE_2D, _GL_DEPTH_COMPONENT32F, _GL_DEPTH_COMPONENT, _GL_FLOAT = 0x0DE1, 0x8CAC, 0x1902, 0x1406
+_GL = []  # the platform's GL library, once looked up ([None] where none is found)
+
+
+def _gl_library():
+    if not _GL:
+        lib = None
+        # glvnd's dispatch library (any current context: EGL or GLX), the classic libGL, macOS's
+        # framework, Windows' opengl32: each exports glTexImage2D (GL 1.0).
+        for name in ("OpenGL", "GL", "opengl32"):
+            path = ctypes.util.find_library(name)
+            if path:
+                try:
+                    lib = ctypes.CDLL(path)
+                    break
+                except OSError:
+                    continue
+        _GL.append(lib)
+    return _GL[0]
+
+
+def float_depth_texture(ctx: moderngl.Context, size: tuple[int, int]) -> moderngl.Texture:
+    """A depth texture of 32-bit floats. moderngl's depth textures are 24-bit fixed point: a depth
+    written there is rounded to 2^-24, where a depth map in R32F keeps the float itself, and a
+    receiver within that rounding of its caster would be tested otherwise than against the
+    float map. So its storage is specified again as DEPTH_COMPONENT32F (glTexImage2D, a GL 1.0
+    entry point every platform's GL library exports); where no library is found, it stays 24-bit."""
+    tex = ctx.depth_texture(tuple(size))
+    lib = _gl_library()
+    if lib is not None:
+        tex.use(0)  # bound to unit 0's TEXTURE_2D: what glTexImage2D re-specifies
+        lib.glTexImage2D(_GL_TEXTURE_2D, 0, _GL_DEPTH_COMPONENT32F, int(size[0]), int(size[1]), 0,
+                         _GL_DEPTH_COMPONENT, _GL_FLOAT, None)
+        _ = ctx.error  # read, so that a refusal (the 24-bit storage stays) is not left pending
+    return tex
 
 
 def _spec_of(obj) -> tuple:
@@ -20,6 +60,8 @@ def _spec_of(obj) -> tuple:
         return ("buf", obj.size)
     if isinstance(obj, moderngl.Renderbuffer):
         return ("depth", tuple(obj.size))
+    if getattr(obj, "depth", False):
+        return ("depth_texture", tuple(obj.size))
     size = tuple(obj.size)
     return ("tex", size[:2], obj.components, obj.dtype, False, size[2] if len(size) == 3 else 0)
 
@@ -50,6 +92,16 @@ class TexturePool:
 
     def depth(self, name: str, size: tuple[int, int]) -> moderngl.Renderbuffer:
         return self._pooled(name, ("depth", tuple(size)), lambda: self.ctx.depth_renderbuffer(tuple(size)))
+
+    def depth_texture(self, name: str, size: tuple[int, int]) -> moderngl.Texture:
+        """A 32-bit float depth texture, nearest filtering, clamped (a shadow atlas)."""
+        def make():
+            tex = float_depth_texture(self.ctx, size)
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            tex.repeat_x = tex.repeat_y = False
+            return tex
+
+        return self._pooled(name, ("depth_texture", tuple(size)), make)
 
     def buffer(self, name: str, nbytes: int) -> moderngl.Buffer:
         """A storage buffer of `nbytes` (a compute pass's work space), pooled as the textures."""
@@ -123,6 +175,8 @@ class TexturePool:
                 total += w * h * comps * _BYTES[dtype] * max(layers, 1)
             elif spec[0] == "buf":
                 total += spec[1]
+            elif spec[0] == "depth_texture":
+                total += spec[1][0] * spec[1][1] * 4
             else:
                 total += spec[1][0] * spec[1][1] * 4
         return total

@@ -223,6 +223,14 @@ def _grow(face: _Face, covered: np.ndarray, x: int, y: int, t: float) -> tuple:
             y1 += 1
 
 
+def median_cut(env: EnvMap, count: int) -> list[AreaLight]:
+    """Debevec's median cut of the whole map into `count` regions with energy (fewer only when
+    fewer texels have any), each trimmed to its lit texels: the regions alone, without the
+    greedy split's count (brute force's directions, bench/brute_force.py)."""
+    faces = [_Face(env, f) for f in range(6)]
+    return [faces[f].light(r) for f, r in _median_cut(faces, count) if faces[f].has_energy(r)]
+
+
 def _median_cut(faces: list[_Face], count: int) -> list[tuple]:
     """Debevec 2005 on the cube: [(face, rect)], `count` of them with energy (fewer only when
     there are fewer lit texels), plus the black pieces the cuts leave."""

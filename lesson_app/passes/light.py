@@ -39,6 +39,18 @@ def other_lights(light, lights: list) -> dict:
     return {"u_other_count": len(others), "u_other_lights": rows, "u_other_weight": weights}
 
 
+def accumulators(r, frame, first: bool):
+    """The accumulation targets, bound for a light pass to add into (cleared by the first one),
+    and their framebuffer."""
+    acc = [r.pool.texture(name, frame.size, 4, "f4") for name in ACCUMULATORS]
+    fbo = r.pool.framebuffer(acc)
+    fbo.use()
+    if first:
+        fbo.clear(0.0, 0.0, 0.0, 0.0)
+    r.ctx.disable(moderngl.DEPTH_TEST)
+    return acc, fbo
+
+
 class LightPass(Pass):
     def __init__(self, renderer, light, first: bool, program: dict, reads: tuple = (),
                  area: bool = False):
@@ -57,12 +69,7 @@ class LightPass(Pass):
 
     def run(self, frame):
         r, light = self.r, self.light
-        acc = [r.pool.texture(name, frame.size, 4, "f4") for name in ACCUMULATORS]
-        fbo = r.pool.framebuffer(acc)
-        fbo.use()
-        if self.first:
-            fbo.clear(0.0, 0.0, 0.0, 0.0)
-        r.ctx.disable(moderngl.DEPTH_TEST)
+        acc, fbo = accumulators(r, frame, self.first)
         knobs = r.knobs_for(light)
         block = BLOCKS[knobs.values.get("soft_resolution", "full")] if self.area else 1
         uniforms = self._uniforms(frame, knobs, block)  # the same for each of its draws
