@@ -246,6 +246,19 @@ def read_steps(folder: Path) -> tuple[Step, ...]:
     return tuple(loaded.values())
 
 
+def step_from_text(file_name: str, text: str) -> Step:
+    """A step declared in TOML text as if it were the file `file_name` (NN_<id>.toml) after the
+    project's steps, extending any of them: a combination a user would write (the bench's
+    environment steps with another soft shadow)."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+
+    loaded = {s.id: s for s in all_steps()}
+    return _parse(resources.steps_dir() / file_name, tomllib.loads(text), loaded)
+
+
 _load_all = lru_cache(maxsize=None)(read_steps)
 
 

@@ -36,8 +36,9 @@ def quick(tmp_path_factory):
 
 def test_every_file_is_written_and_parses(quick):
     out, result = quick
-    assert sorted(p.name for p in out.iterdir()) == ["crops", "pareto.png", "report.md", "results.csv",
-                                                     "results.json", "scaling.png"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "crops", "pareto.png", "report.md", "results.csv", "results.json", "scaling.png",
+        "soft.json", "soft.md", "soft.png", "successors.json", "successors.md", "successors.png"]
     with open(out / "results.csv", newline="", encoding="utf-8") as f:
         reader = csv.DictReader(f)
         assert set(REQUIRED) <= set(reader.fieldnames)
@@ -80,7 +81,8 @@ def test_every_method_has_a_series_and_the_report_shows_them(quick):
     assert methods_seen == {"shadow_map", "pcf", "pcf-gather", "csm-blur", "csm-sat", "csm-mip",
                             "filter_size", "env_shadows-greedy", "env_shadows-median_cut",
                             analysis.UNIFORM_METHOD, "brute_force-iid", "brute_force-stratified",
-                            "brute_force-median_cut", "brute_force-median_cut-per_light"}
+                            "brute_force-median_cut", "brute_force-median_cut-per_light",
+                            "env_pcss", "env_moment_soft"}
     text = (out / "report.md").read_text(encoding="utf-8")
     assert "![Error against time, Pareto front](pareto.png)" in text and "(scaling.png)" in text
     for ratio in result["ratios"]:
@@ -469,3 +471,45 @@ def test_skipping_unreached_pixels_changes_neither_v_nor_the_picture(gpu):
     from lesson_app.passes.light import other_lights
     assert other_lights(frame.lights[0], frame.lights)["u_other_count"] == 0
     r.release()
+
+
+def test_the_report_s_numbers_are_results_json_s(quick):
+    """Every row's figures, the comparisons and the paragraph on who wins, as report.md prints
+    them, from results.json alone."""
+    from lesson_app.bench import report_comparisons
+
+    out, _ = quick
+    doc = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    text = (out / "report.md").read_text(encoding="utf-8")
+    for row in doc["rows"]:
+        assert (f"| {row['method']} | {report._params(row)} | {row['lights']} | {row['gpu_ms']:.1f} | "
+                f"{row['gpu_ms_lo']:.1f}-{row['gpu_ms_hi']:.1f} |") in text, row["method"]
+    assert report_comparisons.who_wins(doc, doc["comparisons"]) in text
+    for entry in doc["comparisons"]["targets"]:
+        assert report_comparisons._winner_text(entry) in text
+    for cost in doc["comparisons"]["marginal"]:
+        assert f"| {cost['light']} |" in text and f"{cost['total']['per_light_ms']:.2f}" in text
+    # The crops the report shows exist.
+    for method in doc["comparisons"]["equal_time"]["methods"]:
+        if f"crops/{method}.png" in text:
+            assert (out / "crops" / f"{method}.png").is_file()
+    # The point and area lights' charts beside it.
+    for name in ("successors.png", "soft.png", "successors.json", "soft.json"):
+        assert (out / name).is_file(), name
+
+
+def test_the_readme_quotes_the_benchmark_it_shows():
+    """README.md's paragraph on who wins is report.md's, made from docs/bench/results.json."""
+    from pathlib import Path
+
+    from lesson_app.bench import report_comparisons
+
+    root = Path(__file__).resolve().parent.parent
+    doc = json.loads((root / "docs/bench/results.json").read_text(encoding="utf-8"))
+    assert doc["quick"] is False and doc["size"] == list(sweeps.FULL.size)
+    paragraph = report_comparisons.who_wins(doc, doc["comparisons"])
+    assert paragraph in (root / "docs/bench/report.md").read_text(encoding="utf-8")
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    begin, end = report_comparisons.README_BEGIN, report_comparisons.README_END
+    assert readme.count(begin) == readme.count(end) == 1
+    assert readme.split(begin)[1].split(end)[0].strip() == paragraph

@@ -166,5 +166,10 @@ def run(args) -> dict:
                                      comparison, crops)})
     print(f"wrote results.csv, results.json, pareto.png, scaling.png and report.md to "
           f"{display_path(folder)} ({len(rows)} points, {meta['seconds']:.0f} s)")
+    if group is None:  # the point and the area light's charts, every method on each, beside it
+        import importlib
+
+        for name, module in SUCCESSOR_GROUPS.items():
+            importlib.import_module(module).run(args)
     return {"meta": meta, "rows": rows, "ratios": ratios, "targets": targets, "static": static,
             "skipped": plan.skipped, "comparison": comparison}

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lesson_app.bench.analysis import LECTURE_METHOD, UNIFORM_METHOD, comparable
+from lesson_app.bench.analysis import COST_KNOBS, LECTURE_METHOD, UNIFORM_METHOD, comparable
 from lesson_app.bench.sweeps import BRUTE_FORCE, PER_LIGHT
 from lesson_app.steps import get_step
 
@@ -107,12 +107,15 @@ def marginal_costs(rows: list) -> list[dict]:
     series = [("hard light, batched (brute force, median cut)", f"{BRUTE_FORCE}-median_cut", "N"),
               ("hard light, a pass per light (brute force, median cut)",
                f"{BRUTE_FORCE}-median_cut-{PER_LIGHT}", "N"),
+              ("a light of step 6's split as it draws them (its budget: each light its own map and "
+               "terms, the dimmest hard; V at half resolution)", LECTURE_METHOD, "threshold"),
               ("soft light (step 6, every light at the same map and terms, V at every pixel)",
                UNIFORM_METHOD, "threshold")]
     env_map = get_step("env_shadows").knobs["shadow_map_size"].default
     out = []
     for what, method, sweep in series:
-        mine = [r for r in rows if r["method"] == method and r["sweep"] == sweep and comparable(r)]
+        mine = [r for r in rows if r["method"] == method and r["sweep"] == sweep and comparable(r)
+                and not (method == LECTURE_METHOD and set(r["params"]) & COST_KNOBS)]
         if method.startswith(BRUTE_FORCE):  # on one map size (the size sweep aside)
             sizes = {r["params"].get("shadow_map_size") for r in mine}
             size = env_map if env_map in sizes else min(sizes, default=None)

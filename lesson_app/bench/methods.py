@@ -14,11 +14,17 @@ from lesson_app.headless import Job
 def job_of(point: Point | Truth, config: Config, scene: str, env: str | None, seed: int | None = None) -> Job:
     """The job a point (or a truth) renders: its step and knobs on the benchmark's frame; a
     brute-force point with its seed (default its first)."""
+    from lesson_app.bench.combined_steps import COMBINATIONS, combined_step
+
     knobs = [f"{k}={v}" for k, v in point.knobs]
     bf = isinstance(point, Point) and point.brute_force
-    uses_env = point.step in ("env_split", "env_shadows") or bf
-    job = Job.make(point.step, scene, config.size, config.time, knobs,
-                   env=env if uses_env else None)
+    combined = point.step in COMBINATIONS
+    uses_env = point.step in ("env_split", "env_shadows") or bf or combined
+    job = Job.make("env_shadows" if combined else point.step, scene, config.size, config.time,
+                   [] if combined else knobs, env=env if uses_env else None)
+    if combined:  # a step the bench composes (bench/combined_steps.py): its own knobs
+        job.step = combined_step(point.step)
+        job.knobs = job.step.knob_values(None, knobs)
     if bf:
         job.scene = brute_force_scene(job.scene, point.lights, point.scheme,
                                       seed if seed is not None else (point.seeds or (1,))[0])

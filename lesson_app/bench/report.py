@@ -186,6 +186,12 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
               "lights (one depth atlas, one screen pass with hardware depth comparison); "
               "`-per_light`: a depth and a light pass per light.", "",
               "![Error against time, Pareto front](pareto.png)", "",
+              *([] if meta.get("only") else [
+                  "Every method on one chart per light kind: the environment in the right panel "
+                  "above (step 6, each brute force, the split's lights with PCSS and with moment "
+                  "soft shadows); a point light (SM, PCF, CSM, VSM, ESM, EVSM, MSM) in "
+                  "[successors.md](successors.md) ![point light](successors.png); an area light "
+                  "(step 4, PCSS, moment soft shadows) in [soft.md](soft.md) ![area light](soft.png).", ""]),
               "![Time along each method's axis](scaling.png)", "", "## Ratios", "",
               "| ratio | this run | target | met | from |", "|---|---:|---|---|---|"]
     lines += [f"| {r.name} | {_fmt(r.value)} | {r.target} | {_verdict(r)} | {r.detail} |"

@@ -56,21 +56,26 @@ def who_wins(meta: dict, comparison: dict) -> str:
              "interleaved repeats (their range in brackets): "]
     parts.append("; ".join(f"at RMSE of V <= {e['target']:g}, {_winner_text(e)}" for e in comparison["targets"]) + ".")
     marginal = {c["method"]: c for c in comparison["marginal"]}
-    hard = next((c for c in comparison["marginal"] if c["method"].startswith("brute_force")
-                 and "per_light" not in c["method"]), None)
-    soft = next((c for c in comparison["marginal"] if c["method"].startswith("env_shadows")), None)
+    hard = marginal.get("brute_force-median_cut")
+    soft = marginal.get(LECTURE_METHOD)
+    uniform = marginal.get("env_shadows-greedy-uniform")
     if hard and soft:
         h, s = hard["total"]["per_light_ms"], soft["total"]["per_light_ms"]
         parts.append(
             f" Why: one more hard light costs {h:.1f} ms in the batch (per map "
-            f"{hard['per_map']['per_light_ms']:.1f}, per pixel {hard['per_pixel']['per_light_ms']:.1f}), one "
-            f"more soft light of step 6 {s:.0f} ms (per map {soft['per_map']['per_light_ms']:.0f}, per pixel "
-            f"{soft['per_pixel']['per_light_ms']:.0f}): {s / max(h, 1e-9):.0f} hard lights for one soft. On a CPU "
-            "rasteriser the soft light's per-pixel texture reads (the summed-area table of 2M basis images "
-            "read at 4 corners, and the blocker search) cost about as much as they do in instructions, "
-            "while a hard light is one compared texel read; a batch of hard lights pays the pass's fixed "
-            "cost once. So the lecture's method wins only where a few soft lights replace many more hard "
-            "ones than that ratio.")
+            f"{hard['per_map']['per_light_ms']:.1f}, per pixel {hard['per_pixel']['per_light_ms']:.1f}); one "
+            f"more light of step 6's split {s:.0f} ms as it draws them (per map "
+            f"{soft['per_map']['per_light_ms']:.0f}, per pixel {soft['per_pixel']['per_light_ms']:.0f})"
+            + (f", {uniform['total']['per_light_ms']:.0f} ms for a soft light at the step's full settings"
+               if uniform else "")
+            + f": one light of the split costs {s / max(h, 1e-9):.0f} hard ones"
+            + "".join(f"; at RMSE {e['target']:g} the split needs {e['lecture']['lights']} lights to "
+                      f"brute force's {e['brute_force']['lights']}"
+                      for e in comparison["targets"] if e["lecture"] and e["brute_force"])
+            + ". On a CPU rasteriser a soft light's "
+            "per-pixel work (the summed-area lookups of its basis images and blocker search, a few dozen "
+            "texel reads and the series) costs what its instructions cost, while a hard light in the "
+            "batch adds one compared texel read to a pass whose fixed cost is paid once.")
     per_light = marginal.get("brute_force-median_cut-per_light")
     if per_light and hard:
         parts.append(f" Drawn one pass per light, as before the batch, a hard light costs "

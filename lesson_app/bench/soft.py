@@ -34,10 +34,11 @@ class Config:
     warmup: int
     samples: int  # truth rays a pixel
     scenes: tuple[str, ...]
+    repeats: int = 3  # interleaved repeats of `frames` frames (bench/measure.time_jobs)
 
 
-FULL = Config((320, 180), 7, 2, 64, SCENES)
-QUICK = Config((96, 54), 2, 1, 16, SCENES[:1])
+FULL = Config((320, 180), 3, 2, 64, SCENES)
+QUICK = Config((96, 54), 2, 1, 16, SCENES[:1], repeats=2)
 
 
 def bytes_per_texel(job) -> dict:

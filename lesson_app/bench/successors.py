@@ -12,7 +12,6 @@ successors.png."""
 
 from __future__ import annotations
 
-import statistics
 import time
 from dataclasses import dataclass
 
@@ -24,7 +23,9 @@ PCF_FILTER = ("kernel=5", "kernel_shape=gaussian")
 # A step with no basis images keeps the depth map alone: one float32 a texel.
 DEPTH_BYTES = 4
 METHODS = (
+    ("SM", "shadow_map", ()),
     ("PCF k=5", "pcf", ()),
+    ("PCF k=5, gather", "pcf", ("gather=true",)),
     ("CSM M=4", "csm", ("M=4",)),
     ("CSM M=8", "csm", ("M=8",)),
     ("CSM M=16", "csm", ("M=16",)),
@@ -46,18 +47,21 @@ class Config:
     frames: int
     warmup: int
     samples: int
+    repeats: int = 3  # interleaved repeats of `frames` frames (bench/measure.time_jobs)
 
 
-FULL = Config((320, 180), 1024, 7, 2, 64)
-QUICK = Config((128, 72), 256, 3, 1, 16)
+FULL = Config((320, 180), 1024, 3, 2, 64)
+QUICK = Config((128, 72), 256, 2, 1, 16, repeats=2)
 
 
 def _jobs(scene: str, config: Config):
     from lesson_app import headless
 
+    # The filter each method takes: the basis images' 5 x 5 Gaussian, PCF's over the test's
+    # results, none for the plain test.
+    filters = {"shadow_map": (), "pcf": PCF_FILTER}
     return [headless.Job.make(step, scene, config.size, 0.0,
-                              [*(FILTER if step != "pcf" else PCF_FILTER),
-                               f"shadow_map_size={config.map_size}", *extra])
+                              [*filters.get(step, FILTER), f"shadow_map_size={config.map_size}", *extra])
             for _, step, extra in METHODS]
 
 
@@ -67,38 +71,19 @@ def bytes_per_texel(job) -> int:
 
 
 def _time(jobs, gpu, config: Config) -> list[dict]:
-    """Per method: the median per-pass ms (the passes' own timings, by kind), their sum, and
-    the frame's wall time; the frames of all methods in turns."""
-    from lesson_app.renderer import Renderer
+    """Per method: the median per-pass ms (the passes' own timings, by kind), their sum over the
+    shadow passes (the median of the repeats, and its range over them), and the frame's wall
+    time; the frames of all methods in turns (bench/measure.time_jobs)."""
+    from lesson_app.bench.measure import time_jobs
 
-    renderers = [Renderer(gpu, j.scene, j.step, j.knobs, j.size, cache=False) for j in jobs]
-    samples = [[] for _ in jobs]
-    try:
-        for job, r in zip(jobs, renderers):
-            for _ in range(config.warmup):
-                r.render(job.time)
-                gpu.ctx.finish()
-        for _ in range(config.frames):
-            for i, (job, r) in enumerate(zip(jobs, renderers)):
-                t0 = time.perf_counter()
-                frame = r.render(job.time)
-                gpu.ctx.finish()
-                wall = (time.perf_counter() - t0) * 1e3
-                kinds: dict = {}
-                for name, ms in frame.ms.items():
-                    kinds[name.split("[", 1)[0]] = kinds.get(name.split("[", 1)[0], 0.0) + ms
-                samples[i].append((wall, kinds))
-        out = []
-        for s in samples:
-            names = sorted({k for _, kinds in s for k in kinds})
-            passes = {k: statistics.median(kinds.get(k, 0.0) for _, kinds in s) for k in names}
-            out.append({"pass_ms": passes,
-                        "shadow_ms": sum(passes.get(k, 0.0) for k in ("depth", "basis", "filter", "visibility")),
-                        "frame_ms": statistics.median(w for w, _ in s)})
-        return out
-    finally:
-        for r in renderers:
-            r.release()
+    out = []
+    for t in time_jobs(jobs, gpu, config.frames, config.warmup, repeats=config.repeats):
+        shadow = lambda kinds: sum(kinds.get(k, 0.0) for k in ("depth", "basis", "filter", "visibility"))
+        lo, hi = t.spread
+        shared = t.gpu_ms - shadow(t.pass_ms)  # the G-buffer and composition, as the median frame's
+        out.append({"pass_ms": t.pass_ms, "shadow_ms": shadow(t.pass_ms),
+                    "shadow_ms_lo": lo - shared, "shadow_ms_hi": hi - shared, "frame_ms": t.wall_ms})
+    return out
 
 
 def _visibility(job, gpu, samples: int, truths: dict):
@@ -179,7 +164,7 @@ def run(args) -> dict:
                "mb_at_2048": size * 2048 ** 2 / 1e6, **timings[i],
                **{scene: figures[scene][i] for scene in scenes}}
         rows.append(row)
-        print(f"{name:11s} {row['bytes_per_texel']:4d} B/texel  shadow passes {row['shadow_ms']:7.1f} ms  "
+        print(f"{name:16s} {row['bytes_per_texel']:4d} B/texel  shadow passes {row['shadow_ms']:7.1f} ms  "
               + "  ".join(f"{s}: RMSE {row[s]['rmse']:.4f} leak {100 * row[s]['leak']:.1f} %"
                           for s in scenes), flush=True)
     meta = {"command": "lesson-app bench --only successors" + (" --quick" if args.quick else "")

@@ -121,9 +121,16 @@ def axis(step: str, knob: str, count: int, exact=()) -> list:
     return sorted(set(values)) if k.type in ("int", "float") else list(dict.fromkeys(values))
 
 
+def step_of(step_id: str):
+    """A project step, or one of the bench's combinations (bench/combined_steps.py)."""
+    from lesson_app.bench.combined_steps import COMBINATIONS, combined_step
+
+    return combined_step(step_id) if step_id in COMBINATIONS else get_step(step_id)
+
+
 def _knobs(step: str, **values) -> tuple:
     """Knob assignments validated now: a value the step refuses fails before any rendering."""
-    knobs = get_step(step).knobs
+    knobs = step_of(step).knobs
     return tuple((name, knobs[name].parse(v, f"bench: {step}")) for name, v in values.items())
 
 
@@ -272,6 +279,15 @@ def build(config: Config, env) -> Plan:
                 continue
             add(Point(method, "env_shadows", knobs, ENVIRONMENT, env_truth.key, "threshold", n,
                       batch=ENVIRONMENT))
+    # The split's lights with PCSS's and moment soft shadows' soft shadow instead of step 4's
+    # (bench/combined_steps.py), at the counts the ratios use and the fewest.
+    from lesson_app.bench.combined_steps import COMBINATIONS
+
+    for t, n in sorted(thresholds.items()):
+        if n <= config.max_lights and (t in count_thresholds or t == min(thresholds)):
+            for combo in COMBINATIONS:
+                add(Point(combo, combo, _knobs(combo, shadow_map_size=env_map, threshold=t),
+                          ENVIRONMENT, env_truth.key, "threshold", n, batch=ENVIRONMENT))
     # The step's cost knobs at its fewest lights (the threshold's lowest sample): the V resolution,
     # and smaller maps and series (half the map's side, M = 4 and one blocker term): brute force
     # has its N, the lecture's method these.
