@@ -115,6 +115,11 @@ def test_the_worst_window_is_where_the_error_is():
     assert x <= 100 and x + 40 >= 120 and y <= 50 and y + 20 >= 60
     panel = perceptual.crop_panel(np.zeros((90, 160, 3)), np.ones((90, 160, 3)), error, (40, 20), scale=2)
     assert panel.shape == (40, 2 * (3 * 40 + 8), 3) and panel.dtype == np.uint8
+    # Only where the figures are taken: a larger error off the mask (the background) is passed over.
+    error[0:20, 0:40] = 5.0
+    mask = np.ones_like(error, bool)
+    mask[0:30, 0:50] = False
+    assert perceptual.worst_window(error * mask, (40, 20)) == (x, y)
 
 
 def test_stratified_directions_follow_the_map():

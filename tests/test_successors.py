@@ -351,14 +351,15 @@ def test_successors_bench_writes_its_table_and_measures_every_method(tmp_path, g
     assert [by[m]["bytes_per_texel"] for m in ("PCF k=5", "ESM", "VSM", "MSM 16-bit", "MSM 32-bit", "EVSM4",
                                                "CSM M=4", "CSM M=8", "CSM M=16")] == [4, 4, 8, 8, 16, 16, 32, 64, 128]
     for r in out["rows"]:
-        filtered = r["step"] != "pcf"  # PCF filters the test's results: no basis, no filter pass
+        # PCF filters the test's results and SM tests one texel: no basis, no filter pass.
+        filtered = r["step"] not in ("pcf", "shadow_map")
         assert set(r["pass_ms"]) >= ({"depth", "basis", "filter", "visibility"} if filtered else {"depth", "visibility"})
         assert all(ms > 0 for ms in r["pass_ms"].values())
         for scene in ("gap_2", "overlap"):
             assert 0 <= r[scene]["rmse"] <= 1 and r[scene]["pixels"] > 0
     data = json.loads((tmp_path / "b" / "successors.json").read_text())
-    four = data["equal_bytes"][0]  # PCF and ESM: the depth map's one float, or exp(c z)
-    assert four["bytes_per_texel"] == 4 and sorted(four["among"]) == ["ESM", "PCF k=5"]
+    four = data["equal_bytes"][0]  # SM, PCF and ESM: the depth map's one float, or exp(c z)
+    assert four["bytes_per_texel"] == 4 and sorted(four["among"]) == ["ESM", "PCF k=5", "PCF k=5, gather", "SM"]
     assert four["best"] == min((by[m] for m in four["among"]), key=lambda r: (round(r["gap_2"]["rmse"], 4),
                                                                               r["bytes_per_texel"]))["method"]
     text = (tmp_path / "b" / "successors.md").read_text()

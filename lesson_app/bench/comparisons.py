@@ -161,9 +161,10 @@ def summary(row: dict | None) -> dict | None:
     """What a comparison quotes of a row."""
     if row is None:
         return None
-    keys = ("method", "params", "lights", "gpu_ms", "gpu_ms_lo", "gpu_ms_hi", "rmse", "rmse_lo",
-            "rmse_hi", "rgb_rmse", "flip_mean", "flip_p95", "seeds")
-    return {k: row[k] for k in keys if k in row}
+    keys = ("method", "params", "lights", "gpu_ms", "gpu_ms_lo", "gpu_ms_hi", "rmse", "rgb_rmse",
+            "flip_mean", "flip_p95", "seeds")
+    spread = tuple(f"{k}_{end}" for k in ("rmse", "rgb_rmse", "flip_mean", "flip_p95") for end in ("lo", "hi"))
+    return {k: row[k] for k in keys + spread if k in row}
 
 
 def as_json(comparison: dict) -> dict:

@@ -63,10 +63,12 @@ def worst_window(error: np.ndarray, size: tuple[int, int]) -> tuple[int, int]:
     return int(x), int(y)
 
 
-def crop_panel(test_rgb, reference_rgb, error, size=(200, 112), scale: int = 2) -> np.ndarray:
-    """8-bit picture: the worst window of the test picture, the reference's, and FLIP's map
-    (black 0, white 1), side by side, each enlarged `scale` times (nearest)."""
-    x, y = worst_window(error, size)
+def crop_panel(test_rgb, reference_rgb, error, size=(200, 112), scale: int = 2,
+               mask: np.ndarray | None = None) -> np.ndarray:
+    """8-bit picture: the worst window of the test picture (over the mask's pixels, the lit
+    surfaces the figures are taken over), the reference's, and FLIP's map (black 0, white 1),
+    side by side, each enlarged `scale` times (nearest)."""
+    x, y = worst_window(error if mask is None else error * mask, size)
     w, h = size
     parts = [shown(test_rgb)[y:y + h, x:x + w], shown(reference_rgb)[y:y + h, x:x + w],
              np.repeat(error[y:y + h, x:x + w, None], 3, axis=2)]

@@ -202,13 +202,13 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
                      f"{s['rest_ms']:.1f} ms / {s['first_ms']:.1f} ms; wall {s['wall_ratio']:.2f} |")
     missed = [r for r in ratios if r.met is False]
     lines.append("")
+    if missed:
+        lines += ["Targets missed in this run: " + "; ".join(
+            f"{r.name} is {_fmt(r.value)}, the target {r.target}" for r in missed) + ".", ""]
     if comparison is not None:
         from lesson_app.bench import report_comparisons
 
         lines += report_comparisons.markdown(meta, comparison, crops or {})
-    if missed:
-        lines += ["Targets missed in this run: " + "; ".join(
-            f"{r.name} is {_fmt(r.value)}, the target {r.target}" for r in missed) + ".", ""]
     lines += ["## Cheapest configuration per RMSE target", "",
               "| RMSE of V | method | cheapest that reaches it | ms | RMSE |", "|---:|---|---|---:|---:|"]
     for target, (best, ratio) in targets.items():

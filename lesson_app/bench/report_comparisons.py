@@ -51,7 +51,7 @@ def _winner_text(entry: dict) -> str:
 def who_wins(meta: dict, comparison: dict) -> str:
     """One paragraph: who wins at each target on this machine, and the measured reason."""
     m = meta["machine"]
-    parts = [f"On {m['renderer']} ({m['cpu_count']} CPUs), {meta['size'][0]}x{meta['size'][1]}, "
+    parts = [f"On {m['renderer']}, {m['cpu_count']} CPUs, {meta['size'][0]}x{meta['size'][1]}, "
              f"environment map `{meta['env']}`, times the median of {meta.get('repeats', 1)} "
              "interleaved repeats (their range in brackets): "]
     parts.append("; ".join(f"at RMSE of V <= {e['target']:g}, {_winner_text(e)}" for e in comparison["targets"]) + ".")
@@ -169,7 +169,9 @@ def save_crops(folder, rows: list, kept: list, truths: dict, comparison: dict) -
             continue
         keep = kept[index[id(row)]]
         (folder / CROPS).mkdir(parents=True, exist_ok=True)
-        panel = crop_panel(keep["rgb"], truths[row["truth"]]["rgb"], keep["flip_map"])
+        truth = truths[row["truth"]]
+        panel = crop_panel(keep["rgb"], truth["rgb"], keep["flip_map"],
+                           mask=(truth["A"] > 0) & (truth["E"] > 0))
         images.save_png(folder / CROPS / f"{method}.png", panel)
         out[method] = f"{CROPS}/{method}.png"
     return out
