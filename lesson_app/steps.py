@@ -14,14 +14,14 @@ from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
 from pathlib import Path
 
-from lesson_app import basis_layout, engine_knobs, resources
+from lesson_app import accuracy_targets, basis_layout, engine_knobs, resources
 from lesson_app.errors import LessonError, near_miss
 from lesson_app.knobs import Knob, KnobValues
 from lesson_app.passes.base import STEP_PASSES
 from lesson_app.tomlio import load_toml
 
 _FIELDS = {"id", "title", "slide", "summary", "notice", "lesson", "extends", "drop", "program",
-           "passes", "knobs", "choices", "defaults", "presets", "basis"}
+           "passes", "knobs", "choices", "defaults", "presets", "basis", "accuracy"}
 
 
 @dataclass(frozen=True)
@@ -51,6 +51,9 @@ class Step:
     # Its basis images' layout ([basis], or that of the steps it extends): layers, channels,
     # format and value range as functions of the knobs (lesson_app/basis_layout.py).
     basis: basis_layout.BasisLayout | None = None
+    # Its accuracy targets on the hard scenes ([[accuracy]], lesson_app/accuracy_targets.py):
+    # its own, not inherited.
+    accuracy: tuple = ()
 
     def basis_layout(self, values) -> basis_layout.Layout:
         """The basis images' layout for these knob values (a KnobValues or a dict)."""
@@ -147,6 +150,7 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
                 notice=raw["notice"].strip(), lesson=raw.get("lesson", "").strip(),
                 program=program, passes=tuple(raw["passes"]), knobs=knobs,
                 presets=presets, path=path, shaders=shaders, basis=basis,
+                accuracy=accuracy_targets.parse(where, raw.get("accuracy"), presets),
                 summary=" ".join(str(raw.get("summary", "")).split()))
 
 

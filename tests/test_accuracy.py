@@ -20,6 +20,7 @@ from lesson_app.accuracy import cases, metrics, report
 from lesson_app.resources import scenes_dir
 from lesson_app.scene import transforms as tf
 from lesson_app.scene.format import load_scene
+from lesson_app.steps import get_step
 
 BOUNDS = Path(__file__).with_name("accuracy_bounds.json")
 
@@ -91,7 +92,13 @@ def test_targets_follow_the_cases():
     assert cases.targets(cases.BY_NAME["gap_2"], "filter_size")[0].bound == 0.10
     assert cases.targets(gap, "csm") == []  # step 3 at a contact: reported only
     assert [t.figure for t in cases.targets(cases.BY_NAME["grazing_2"], "csm")] == ["leak"]
-    assert [t.figure for t in cases.targets(cases.BY_NAME["spot"], "env_shadows")] == ["shadow_rmse"]
+    assert [t.figure for t in cases.targets(cases.BY_NAME["spot"], "env_shadows")] == ["shadow_rmse", "leak"]
+    # csm+contact: the preset's own targets; moment soft shadows relative to PCSS's figure.
+    assert [str(t) for t in cases.targets(gap, "csm+contact")] == ["leak <= 20 %"]
+    rel = cases.targets(gap, "moment_soft", {("gap_0p5", "pcss"): {"shadow_rmse": 0.05}})
+    assert len(rel) == 1 and rel[0].bound == pytest.approx(0.06) and rel[0].holds(0.061) is False
+    assert cases.targets(gap, "moment_soft")[0].holds(0.5) is None  # PCSS not measured: no verdict
+    assert cases.BY_NAME["gap_1"].kinds == ("gap", "contact") and cases.BY_NAME["spot"].kinds == ("mesh",)
     assert cases.targets(cases.BY_NAME["gap_1"], "env_shadows") == []
     for step in ("shadow_map", "pcf"):
         assert all(cases.targets(s, step) == [] for s in cases.HARD_SCENES)
@@ -157,7 +164,9 @@ def test_quick_run_writes_its_files(quick):
     out, results = quick
     assert results["quick"] and results["size"] == [96, 72] and results["samples"] == 32
     assert results["machine"]["renderer"] and results["machine"]["date"]
-    assert len(results["cases"]) == len(cases.HARD_SCENES) * (len(cases.STEPS) + len(cases.PRESET_FIXES))
+    steps = cases.shadow_steps()
+    presets = sum(len(cases.preset_cases(get_step(s))) for s in steps)
+    assert len(results["cases"]) == len(cases.HARD_SCENES) * (len(steps) + presets)
     fixes = [c for c in results["cases"] if c["step"] == "csm+contact"]
     assert len(fixes) == len(cases.HARD_SCENES) and all(c["targets"] for c in fixes)
     table = (out / "table.md").read_text()

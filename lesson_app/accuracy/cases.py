@@ -1,5 +1,7 @@
 """The hard scenes (built-ins, lesson_app/scene/builtin/; each file's comment says why it is
-hard), the steps measured on them, and the targets a step must meet on each."""
+hard), each with its kinds, the steps measured on them, and the targets a step must meet on
+each: those its step file declares for the scene's kinds (`[[accuracy]]`,
+lesson_app/accuracy_targets.py)."""
 
 from __future__ import annotations
 
@@ -15,6 +17,23 @@ class HardScene:
     # the receiver's depth is barely behind the blocker's, and every filtered test leaks there.
     gap: float | None = None
     mesh: bool = False  # a real mesh (the environment step's target holds there)
+    hard_kind: str | None = None  # grazing, near_light, deep_range, thin: what a target may name
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The kinds a step file's target names (accuracy_targets.KINDS): `gap` for every
+        contact case, `contact` for the closest (gap <= 1 %, where every filtered test leaks
+        and the leak targets are looser), `mesh`, and its own."""
+        out = []
+        if self.gap is not None:
+            out.append("gap")
+            if self.gap <= 0.01 + 1e-9:
+                out.append("contact")
+        if self.mesh:
+            out.append("mesh")
+        if self.hard_kind:
+            out.append(self.hard_kind)
+        return tuple(out)
 
 
 HARD_SCENES = (
@@ -22,25 +41,30 @@ HARD_SCENES = (
     HardScene("gap_1", "contact gap 1 %", gap=0.01),
     HardScene("gap_2", "contact gap 2 %", gap=0.02),
     HardScene("gap_5", "contact gap 5 %", gap=0.05),
-    HardScene("grazing_2", "grazing light 2 deg"),
-    HardScene("grazing_5", "grazing light 5 deg"),
-    HardScene("grazing_10", "grazing light 10 deg"),
-    HardScene("near_light", "blocker 5 % from the light"),
-    HardScene("deep_range", "depth range 1:100"),
-    HardScene("thin", "thin plate 0.7 %, thin poles", gap=0.02 / 2.8),
+    HardScene("grazing_2", "grazing light 2 deg", hard_kind="grazing"),
+    HardScene("grazing_5", "grazing light 5 deg", hard_kind="grazing"),
+    HardScene("grazing_10", "grazing light 10 deg", hard_kind="grazing"),
+    HardScene("near_light", "blocker 5 % from the light", hard_kind="near_light"),
+    HardScene("deep_range", "depth range 1:100", hard_kind="deep_range"),
+    HardScene("thin", "thin plate 0.7 %, thin poles", gap=0.02 / 2.8, hard_kind="thin"),
     HardScene("spot", "real mesh (Spot)", mesh=True),
     HardScene("teapot", "real mesh (Utah teapot)", mesh=True),
 )
 BY_NAME = {s.name: s for s in HARD_SCENES}
 
-# The lecture's shadow steps: the point-light maps (1-3), the area light (4), the environment
-# split into area lights (6); then CSM's filterable successors (7-10), point-light maps as 1-3,
-# and step 4's area-light rivals (11-12). Step 5 has no shadows to measure.
-STEPS = ("shadow_map", "pcf", "csm", "filter_size", "env_shadows", "vsm", "esm", "evsm", "msm",
-         "pcss", "moment_soft")
-# A step's preset that fixes what its defaults leave as the lesson, measured beside them as the
-# case `<step>+<preset>`: CSM's contact leak (steps/03_csm.toml, preset `contact`).
-PRESET_FIXES = {"csm": "contact"}
+
+def shadow_steps() -> tuple[str, ...]:
+    """The steps with shadows to measure (a depth pass), in the steps' order: the lecture's
+    (1-4, 6) and its successors (7-12); step 5 has none."""
+    from lesson_app.steps import all_steps
+
+    return tuple(s.id for s in all_steps() if "depth" in s.passes)
+
+
+def preset_cases(step) -> tuple[str, ...]:
+    """The presets a step's targets are declared for: each measured as a case `<step>+<preset>`
+    beside the defaults (CSM's `contact`, the fix of its contact leak)."""
+    return tuple(dict.fromkeys(t.preset for t in step.accuracy if t.preset))
 
 
 def scene_info(name: str) -> HardScene:
@@ -54,34 +78,45 @@ class Target:
     figure: str
     bound: float
     at_most: bool  # True: figure <= bound; False: figure >= bound
+    of: str | None = None  # relative: `bound` times this case's figure on the scene (resolved)
+    times: float | None = None
 
     def holds(self, value: float | None) -> bool | None:
-        """None where the figure's region is empty (no umbra: nothing can leak)."""
-        if value is None:
+        """None where the figure's region is empty (no umbra: nothing can leak), or where a
+        relative target's other case was not measured."""
+        if value is None or self.bound is None:
             return None
         return value <= self.bound if self.at_most else value >= self.bound
 
     def __str__(self) -> str:
         names = {"leak": "leak", "shadow_rmse": "shadow RMSE", "lit_rmse": "lit RMSE",
                  "mean_v_lit": "mean V lit"}
+        if self.of is not None:
+            shown = "?" if self.bound is None else (f"{100 * self.bound:.3g} %" if self.figure == "leak"
+                                                   else f"{self.bound:.3g}")
+            return f"{names[self.figure]} <= {self.times:g} x {self.of}'s ({shown})"
         bound = f"{100 * self.bound:g} %" if self.figure == "leak" else f"{self.bound:g}"
         return f"{names[self.figure]} {'<=' if self.at_most else '>='} {bound}"
 
 
-def targets(scene: HardScene, step_id: str) -> list[Target]:
-    """What a step must reach on a scene. Steps 1 and 2 are reported only: their hard shadow
-    from the light's centre is not the area light's truth, and their error is the lesson."""
-    near_contact = scene.gap is not None and scene.gap <= 0.01 + 1e-9
-    if step_id == "filter_size":
-        return [Target("leak", 0.20 if near_contact else 0.10, True),
-                Target("shadow_rmse", 0.10, True), Target("mean_v_lit", 0.95, False)]
-    if step_id == "csm+contact":  # the fix is held to step 4's leak targets, contacts included
-        return [Target("leak", 0.20 if near_contact else 0.10, True)]
-    if step_id == "csm" and scene.gap is None:
-        return [Target("leak", 0.10, True)]
-    if step_id == "env_shadows" and scene.mesh:
-        return [Target("shadow_rmse", 0.10, True)]
-    return []
+def targets(scene: HardScene, case_step: str, measured: dict | None = None) -> list[Target]:
+    """What a case (`<step>` or `<step>+<preset>`) must reach on a scene: its step file's
+    targets for the scene's kinds. A relative one (`of`) is resolved from `measured`, the
+    figures of the cases measured so far by (scene, step)."""
+    from lesson_app.steps import get_step
+
+    step_id, _, preset = case_step.partition("+")
+    out = []
+    for t in get_step(step_id).accuracy:
+        if (t.preset or "") != preset or not t.applies(scene.kinds):
+            continue
+        if t.of is None:
+            out.append(Target(t.figure, t.bound, t.at_most))
+            continue
+        other = (measured or {}).get((scene.name, t.of))
+        value = None if other is None else other.get(t.figure)
+        out.append(Target(t.figure, None if value is None else t.bound * value, True, t.of, t.bound))
+    return out
 
 
 def verdict(case_targets: list[Target], figures: dict) -> str:

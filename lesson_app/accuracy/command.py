@@ -72,14 +72,13 @@ def run(args) -> dict:
         images.check_writable(Path(args.write_bounds))
     config = measure.Config(size, samples, float(args.time), args.env)
     scene_names = _list(args.scenes, [s.name for s in case_table.HARD_SCENES])
-    step_ids = list(dict.fromkeys(get_step(s).id for s in _list(args.steps, case_table.STEPS)))
+    step_ids = list(dict.fromkeys(get_step(s).id for s in _list(args.steps, case_table.shadow_steps())))
     scenes = measure.load_scenes(scene_names)
     jobs = {}  # every map read and checked now
     for name in scene_names:
         for step in step_ids:
             jobs[name, step] = measure.make_job(scenes[name], step, config)
-            if step in case_table.PRESET_FIXES:
-                preset = case_table.PRESET_FIXES[step]
+            for preset in case_table.preset_cases(get_step(step)):
                 jobs[name, f"{step}+{preset}"] = measure.make_job(scenes[name], step, config, preset)
 
     gpu = headless.shared_gpu()
@@ -87,6 +86,7 @@ def run(args) -> dict:
     truths = measure.Truths(gpu, samples)
     folder.mkdir(parents=True, exist_ok=True)
     results = []
+    measured = {}  # (scene, case) -> figures: what a relative target compares with
     for (name, step_id), job in jobs.items():
         info = case_table.scene_info(name)
         t0 = time.perf_counter()
@@ -94,7 +94,8 @@ def run(args) -> dict:
         render_s = time.perf_counter() - t0
         truth, truth_s = truths.get(name, job)
         figures = metrics.case_metrics(v, truth["V"], truth["A"], truth["E"])
-        targets = case_table.targets(info, step_id)
+        measured[name, step_id] = figures
+        targets = case_table.targets(info, step_id, measured)
         picture = f"{Path(name).stem}-{job.step.tag}" + (f"-{job.preset}" if job.preset else "") + ".png"
         case = {"scene": name, "kind": info.kind, "gap": info.gap, "step": step_id,
                 "step_number": job.step.number, "figures": figures,

@@ -109,21 +109,27 @@ def bounds(meta: dict, cases: list[dict]) -> dict:
     for c in cases:
         f = c["figures"]
         entry = {}
+        targeted = {t["figure"] for t in c.get("targets", ())}
         for name in FIGURES:
             value = f[name]
-            if value is None:
+            # A figure with a target is held to the target itself (tests/test_accuracy.py), not
+            # to today's value; one at its worst (a leak of the whole umbra) cannot get worse.
+            if value is None or name in targeted or (LOWER_IS_BETTER[name] and value >= 0.98) \
+                    or (not LOWER_IS_BETTER[name] and value <= 0.02):
                 continue
             n = max(f[REGION[name]], 1)
             if LOWER_IS_BETTER[name]:
                 margin = MARGIN_ABS + MARGIN_REL * value + MARGIN_PIXELS / n
-                entry[f"{name}_max"] = round(min(value + margin, 1.0), 4)
+                entry[f"{name}_max"] = round(min(value + margin, 0.99), 4)
             else:
                 margin = MARGIN_ABS + MARGIN_REL * (1.0 - value) + MARGIN_PIXELS / n
-                entry[f"{name}_min"] = round(max(value - margin, 0.0), 4)
+                entry[f"{name}_min"] = round(max(value - margin, 0.01), 4)
         out[case_key(c)] = entry
-    return {"about": f"Upper (_max) and lower (_min) bounds on each case's figures, today's plus "
-                     f"a margin ({MARGIN_ABS} + {MARGIN_REL:g} x the figure + {MARGIN_PIXELS} "
-                     f"pixels of its region). Regenerate: {REGENERATE}",
+    return {"about": f"Upper (_max) and lower (_min) bounds on each case's figures that have no "
+                     f"target (the targets are asserted themselves), today's plus a margin "
+                     f"({MARGIN_ABS} + {MARGIN_REL:g} x the figure + {MARGIN_PIXELS} pixels of its "
+                     f"region), capped short of the figure's worst; a figure at its worst is not "
+                     f"held. Regenerate: {REGENERATE}",
             "size": list(meta["size"]), "samples": meta["samples"], "time": meta["time"],
             "renderer": meta["machine"]["renderer"], "cases": out}
 

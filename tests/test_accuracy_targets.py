@@ -1,0 +1,115 @@
+"""Every accuracy target a step file declares (`[[accuracy]]`), asserted on every built-in hard
+scene at the quick size (`lesson-app accuracy --quick`): a case that misses its target today is
+a strict xfail with its measured figure and why, so that a fix turns it into a failure to be
+moved here as a pass. The ratchet (tests/accuracy_bounds.json, tests/test_accuracy.py) holds
+only the figures no target speaks for."""
+
+import json
+
+import pytest
+
+from lesson_app import cli
+from lesson_app.accuracy import cases
+from lesson_app.steps import get_step
+from test_accuracy import BOUNDS
+
+# (scene, case, figure): (measured at the quick size, why it misses the target)
+_CSM_LEAK = "CSM's truncated series leaks where the receiver lies just behind its blocker across the filter"
+_PCSS_SEARCH = "PCSS's 6 x 6 blocker search and 12 x 12 filter undersample a close or thin blocker's penumbra"
+_MOMENTS = ("the 4MSM blocker estimate places lit texels at the receiver's depth (Peters et al. 2016 "
+            "estimate over the depths in front of the receiver)")
+_ENV_MESH = "the split's soft lights at the step's budget leak under a mesh's thin parts"
+KNOWN = {
+    ("gap_0p5", "pcss", "shadow_rmse"): (0.1247, _PCSS_SEARCH),
+    ("gap_1", "pcss", "shadow_rmse"): (0.1020, _PCSS_SEARCH),
+    ("gap_1", "moment_soft", "shadow_rmse"): (0.1577, _MOMENTS),
+    ("grazing_2", "csm", "leak"): (0.2574, _CSM_LEAK),
+    ("grazing_2", "filter_size", "leak"): (0.1633, "step 4 at a 2-degree light: its search region and receiver plane at grazing angles"),
+    ("grazing_2", "filter_size", "shadow_rmse"): (0.2418, "step 4 at a 2-degree light (as its leak)"),
+    ("grazing_2", "filter_size", "mean_v_lit"): (0.8848, "step 4 at a 2-degree light greys the lit ground"),
+    ("grazing_2", "pcss", "shadow_rmse"): (0.1325, _PCSS_SEARCH),
+    ("grazing_2", "moment_soft", "shadow_rmse"): (0.2400, _MOMENTS),
+    ("grazing_5", "csm", "leak"): (0.1782, _CSM_LEAK),
+    ("grazing_5", "moment_soft", "shadow_rmse"): (0.1006, _MOMENTS),
+    ("grazing_10", "csm", "leak"): (0.2330, _CSM_LEAK),
+    ("grazing_10", "moment_soft", "shadow_rmse"): (0.0895, _MOMENTS),
+    ("near_light", "moment_soft", "shadow_rmse"): (0.0530, _MOMENTS),
+    ("deep_range", "pcss", "leak"): (1.0, "blockers next to a large light: PCSS's search region, cut at the near plane, misses them all"),
+    ("deep_range", "pcss", "shadow_rmse"): (0.8554, "as its leak on deep_range"),
+    ("thin", "csm+contact", "leak"): (0.2154, "the contact preset's 32 terms do not resolve a 0.7 % plate's gap"),
+    ("thin", "pcss", "shadow_rmse"): (0.1675, _PCSS_SEARCH),
+    ("thin", "moment_soft", "shadow_rmse"): (0.2448, _MOMENTS),
+    ("spot", "env_shadows", "shadow_rmse"): (0.1718, _ENV_MESH),
+    ("spot", "env_shadows", "leak"): (0.1702, _ENV_MESH),
+    ("spot", "moment_soft", "shadow_rmse"): (0.1066, _MOMENTS),
+    ("teapot", "csm", "leak"): (0.1255, _CSM_LEAK + " (the spout and handle against the body)"),
+    ("teapot", "env_shadows", "shadow_rmse"): (0.2078, _ENV_MESH),
+    ("teapot", "env_shadows", "leak"): (0.3333, _ENV_MESH),
+}
+
+
+def declared_cases():
+    """(scene, case, figure) for every target the step files declare on the built-in scenes."""
+    out = []
+    for scene in cases.HARD_SCENES:
+        for step_id in cases.shadow_steps():
+            step = get_step(step_id)
+            for case in (step_id, *(f"{step_id}+{p}" for p in cases.preset_cases(step))):
+                for t in cases.targets(scene, case):
+                    out.append((scene.name, case, t.figure))
+    return out
+
+
+def _param(key):
+    if key in KNOWN:
+        figure, why = KNOWN[key]
+        return pytest.param(*key, marks=pytest.mark.xfail(strict=True, reason=f"measured {figure:g}: {why}"),
+                            id="/".join(key))
+    return pytest.param(*key, id="/".join(key))
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("targets")
+    assert cli.main(["accuracy", "--quick", "--out", str(out)]) == 0
+    return json.loads((out / "results.json").read_text())
+
+
+@pytest.mark.parametrize("scene, case, figure", [_param(k) for k in declared_cases()])
+def test_every_declared_target_holds(quick, scene, case, figure):
+    c = next(c for c in quick["cases"] if c["scene"] == scene and c["step"] == case)
+    target = next(t for t in c["targets"] if t["figure"] == figure)
+    value = c["figures"][figure]
+    assert target["holds"] is not False, f"{scene}, {case}: {figure} = {value:.4f}, target {target['text']}"
+
+
+def test_the_known_misses_are_declared_targets():
+    assert set(KNOWN) <= set(declared_cases())
+
+
+def test_no_ratchet_bound_is_vacuous_or_looser_than_a_target():
+    """The ratchet holds only figures no target speaks for, and never at a figure's worst."""
+    held = json.loads(BOUNDS.read_text())
+    targeted = {(s, c, f) for s, c, f in declared_cases()}
+    for key, entry in held["cases"].items():
+        scene, case = key.split("/")
+        for name, bound in entry.items():
+            figure, side = name.rsplit("_", 1)
+            assert (scene, case, figure) not in targeted, f"{key}: {figure} has a target; not a ratchet bound"
+            assert (bound < 1.0) if side == "max" else (bound > 0.0), f"{key}: {name} = {bound} holds nothing"
+
+
+def test_a_target_is_read_from_its_step_file(tmp_path):
+    """The targets come from the step's TOML: a malformed one is refused at load, naming it."""
+    from lesson_app.accuracy_targets import parse
+    from lesson_app.errors import LessonError
+
+    ok = parse("x.toml", [{"figure": "leak", "at_most": 0.1, "except": ["contact"]}], {})
+    assert ok[0].applies(("gap",)) and not ok[0].applies(("gap", "contact"))
+    for bad, says in (([{"figure": "leaks", "at_most": 0.1}], "figure"),
+                      ([{"figure": "leak"}], "one of at_most"),
+                      ([{"figure": "leak", "at_most": 0.1, "on": ["grazin"]}], "scene kinds"),
+                      ([{"figure": "leak", "at_most_times": 1.2}], "of ="),
+                      ([{"figure": "leak", "at_most": 0.1, "preset": "nope"}], "preset")):
+        with pytest.raises(LessonError, match=says):
+            parse("x.toml", bad, {})
