@@ -192,7 +192,7 @@ def test_quick_figures_stay_within_the_recorded_bounds(quick):
     _, results = quick
     held = json.loads(BOUNDS.read_text())
     assert (held["size"], held["samples"]) == (results["size"], results["samples"])
-    problems = report.check_bounds(results["cases"], held)
+    problems = report.check_bounds(results["cases"], held, results["temporal"])
     assert not problems, ("figures beyond tests/accuracy_bounds.json (if better on purpose, "
                           f"regenerate: {report.REGENERATE}):\n" + "\n".join(problems))
 
@@ -204,3 +204,43 @@ def test_bad_input_is_refused_before_any_frame(tmp_path, capsys):
     assert cli.main(["accuracy", "--out", str(out), "--samples", "0"]) == 2
     assert "no_such_scene" in capsys.readouterr().err
     assert not out.exists()
+
+
+# --- shadows that swim --------------------------------------------------------------------------
+
+def test_an_orbit_keeps_the_camera_s_distance_and_height():
+    from lesson_app.accuracy import temporal
+
+    cam = load_scene("default").camera
+    moved = temporal.orbit(cam, 3.0)
+    offset, after = cam.position - cam.target, moved.position - cam.target
+    assert np.linalg.norm(after) == pytest.approx(np.linalg.norm(offset))
+    assert after[1] == pytest.approx(offset[1])  # about the up axis
+    cos = np.dot(offset[[0, 2]], after[[0, 2]]) / np.linalg.norm(offset[[0, 2]]) ** 2
+    assert math.degrees(math.acos(min(cos, 1.0))) == pytest.approx(3.0, abs=1e-6)
+    assert np.allclose(temporal.orbit(moved, -3.0).position, cam.position)
+
+
+def test_swimming_is_the_refit_alone(gpu):
+    """No move: the held and the refitted frusta are the same, nothing swims. A move that
+    refits the frusta (the default scene's key light is cut to the view) changes some pixels;
+    one that does not (near_light's frustum is set by the blocker at the light) changes none."""
+    from lesson_app import headless
+    from lesson_app.accuracy import temporal
+
+    job = headless.Job.make("pcf", "default", (96, 72), 0.0)
+    still = temporal.swim(job, gpu, 0.0)
+    assert still["share"] == 0.0 and still["mean_change"] == 0.0 and still["pixels"] > 1000
+    assert temporal.swim(job, gpu, 3.0)["mean_change"] > 0.0
+    assert temporal.swim(headless.Job.make("pcf", "near_light", (96, 72), 0.0), gpu, 3.0)["share"] == 0.0
+
+
+def test_the_quick_run_measures_every_step_s_swimming(quick):
+    from lesson_app.accuracy import temporal
+
+    _, results = quick
+    measured = {(e["scene"], e["step"]) for e in results["temporal"]}
+    assert measured == {(s, step) for s in temporal.SCENES for step in cases.shadow_steps()}
+    for e in results["temporal"]:
+        for m in temporal.MOTIONS:
+            assert 0.0 <= e[m]["share"] < 0.02 and e[m]["pixels"] > 1000, (e["scene"], e["step"], m)

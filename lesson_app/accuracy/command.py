@@ -22,7 +22,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--scenes", help="comma-separated scenes (built-in names or .toml files; "
                                          "default: every hard scene)")
     parser.add_argument("--steps", help="comma-separated steps (ids or numbers; default every step "
-                                        "with shadows: 1-4 and 6-10)")
+                                        "with shadows: 1-4 and 6-12)")
     parser.add_argument("--time", type=TIME.parse, default=0.0,
                         help=f"animation time, {TIME.number.range_text()}")
     parser.add_argument("--env", help="environment map of the environment steps on every scene "
@@ -53,7 +53,7 @@ def run(args) -> dict:
 
     from lesson_app import headless, images
     from lesson_app.accuracy import cases as case_table
-    from lesson_app.accuracy import measure, metrics, pictures, report
+    from lesson_app.accuracy import measure, metrics, pictures, report, temporal
     from lesson_app.bench.report import check_folder
     from lesson_app.bench.report import machine, write_files
     from lesson_app.errors import LessonError
@@ -111,18 +111,31 @@ def run(args) -> dict:
         results.append(case)
         print(report.summary_line(case), flush=True)
 
+    # Shadows that swim (accuracy/temporal.py): on the scenes whose frusta a camera move refits,
+    # each step's change of V between frusta fitted before and after an orbit; the truth's is 0.
+    swimming = []
+    if not args.scenes:
+        for name in temporal.SCENES:
+            scene = measure.load_scenes([name])[name]
+            for step_id in step_ids:
+                job = measure.make_job(scene, step_id, config)
+                entry = {"scene": name, "step": step_id, "step_number": job.step.number,
+                         **{m: temporal.swim(job, gpu, d) for m, d in temporal.MOTIONS.items()}}
+                swimming.append(entry)
+                print(report.swim_line(entry), flush=True)
+
     meta = {"size": list(size), "samples": samples, "time": config.time, "env": config.env,
             "quick": bool(args.quick), "scenes": scene_names, "steps": step_ids,
             "machine": about, "seconds": time.perf_counter() - started,
             "thresholds": {"umbra": metrics.UMBRA, "leak_v": metrics.LEAK_V, "lit_v": metrics.LIT_V}}
-    write_files(folder, {"table.md": report.markdown(meta, results),
-                         "results.json": report.results_json(meta, results)})
+    write_files(folder, {"table.md": report.markdown(meta, results, swimming),
+                         "results.json": report.results_json(meta, results, swimming)})
     if args.write_bounds:
         import json
 
         path = Path(args.write_bounds)
-        write_files(path.parent, {path.name: json.dumps(report.bounds(meta, results), indent=1) + "\n"})
+        write_files(path.parent, {path.name: json.dumps(report.bounds(meta, results, swimming), indent=1) + "\n"})
     failed = sum(c["verdict"] == "fail" for c in results)
     print(f"{len(results)} cases, {failed} below target, {meta['seconds']:.0f} s; "
           f"{folder / 'table.md'}")
-    return {**meta, "cases": results}
+    return {**meta, "cases": results, "temporal": swimming}

@@ -39,7 +39,33 @@ def summary_line(case: dict) -> str:
             f"(render {case['render_s']:.1f} s, truth {truth})")
 
 
-def markdown(meta: dict, cases: list[dict]) -> str:
+def swim_line(entry: dict) -> str:
+    from lesson_app.accuracy.temporal import MOTIONS
+
+    return (f"{entry['scene']:<11} {entry['step_number']} {entry['step']:<12} swimming: "
+            + ", ".join(f"{m} {100 * entry[m]['share']:.2f} % of {entry[m]['pixels']} px" for m in MOTIONS))
+
+
+def swim_markdown(swimming: list[dict]) -> list[str]:
+    """The temporal table: each step's share of pixels whose V changes by more than 0.1 when the
+    frusta are refitted after an orbit (accuracy/temporal.py); the truth's is 0."""
+    from lesson_app.accuracy.temporal import MOTIONS, SWIM_V
+
+    if not swimming:
+        return []
+    lines = ["## Shadows that swim", "",
+             f"A camera orbit refits the light frusta to the new view: the share of the lit surface "
+             f"pixels whose V then changes by more than {SWIM_V:g} (the same frame drawn with the "
+             "frusta fitted before and after the move; the truth's share is 0), and the mean change.", "",
+             "| scene | step | " + " | ".join(f"{m}: share | mean change" for m in MOTIONS) + " |",
+             "|---|---|" + "---:|---:|" * len(MOTIONS)]
+    for e in swimming:
+        lines.append(f"| {e['scene']} | {e['step_number']} {e['step']} | " + " | ".join(
+            f"{100 * e[m]['share']:.2f} % | {e[m]['mean_change']:.4f}" for m in MOTIONS) + " |")
+    return lines + [""]
+
+
+def markdown(meta: dict, cases: list[dict], swimming: list | None = None) -> str:
     steps = list(dict.fromkeys((c["step_number"], c["step"]) for c in cases))
     scenes = list(dict.fromkeys((c["scene"], c["kind"]) for c in cases))
     by = {(c["scene"], c["step"]): c for c in cases}
@@ -96,14 +122,15 @@ def markdown(meta: dict, cases: list[dict]) -> str:
     counts = {v: sum(c["verdict"] == v for c in cases) for v in ("pass", "fail", "report")}
     lines += ["", f"{counts['pass']} pass, {counts['fail']} fail, {counts['report']} report only; "
               f"{meta['seconds']:.0f} s in all.", ""]
+    lines += swim_markdown(swimming or [])
     return "\n".join(lines)
 
 
-def results_json(meta: dict, cases: list[dict]) -> str:
-    return json.dumps({**meta, "cases": cases}, indent=1) + "\n"
+def results_json(meta: dict, cases: list[dict], swimming: list | None = None) -> str:
+    return json.dumps({**meta, "cases": cases, "temporal": swimming or []}, indent=1) + "\n"
 
 
-def bounds(meta: dict, cases: list[dict]) -> dict:
+def bounds(meta: dict, cases: list[dict], swimming: list | None = None) -> dict:
     """Each case's figures turned into the bounds a later run must stay within."""
     out = {}
     for c in cases:
@@ -131,12 +158,25 @@ def bounds(meta: dict, cases: list[dict]) -> dict:
                      f"region), capped short of the figure's worst; a figure at its worst is not "
                      f"held. Regenerate: {REGENERATE}",
             "size": list(meta["size"]), "samples": meta["samples"], "time": meta["time"],
-            "renderer": meta["machine"]["renderer"], "cases": out}
+            "renderer": meta["machine"]["renderer"], "cases": out,
+            # Swimming held at today's share (accuracy/temporal.py), with the same margins.
+            "temporal": {f"{e['scene']}/{e['step']}/{m}": round(min(e[m]["share"] + MARGIN_ABS / 10
+                                                                    + MARGIN_REL * e[m]["share"]
+                                                                    + MARGIN_PIXELS / max(e[m]["pixels"], 1), 0.99), 5)
+                         for e in (swimming or []) for m in e if isinstance(e[m], dict)}}
 
 
-def check_bounds(cases: list[dict], held: dict) -> list[str]:
+def check_bounds(cases: list[dict], held: dict, swimming: list | None = None) -> list[str]:
     """Every way the run breaks a bound, one line each (empty: none)."""
     problems = []
+    if swimming is not None:
+        measured = {f"{e['scene']}/{e['step']}/{m}": e[m]["share"] for e in swimming
+                    for m in e if isinstance(e[m], dict)}
+        for key, bound in held.get("temporal", {}).items():
+            if key not in measured:
+                problems.append(f"{key}: in the bounds, not measured")
+            elif measured[key] > bound:
+                problems.append(f"{key}: swimming share {measured[key]:.5f}, bound max {bound}")
     by_key = {case_key(c): c for c in cases}
     for key, entry in held["cases"].items():
         case = by_key.get(key)
