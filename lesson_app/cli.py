@@ -232,6 +232,9 @@ def cmd_walkthrough(args) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    from lesson_app.errors import new_command
+
+    new_command()
     try:
         args = build_parser().parse_args(argv or ["window"])  # no arguments: the window
         builtin = {"render": cmd_render, "window": cmd_window,

@@ -14,8 +14,20 @@ def near_miss(word: str, valid) -> str:
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
+_WARNED: set = set()  # the warnings this command has printed
+
+
+def new_command() -> None:
+    """A command starts (lesson_app.cli.main): its warnings are its own."""
+    _WARNED.clear()
+
+
 def warn(message: str) -> None:
-    """A warning: one line on stderr; the command goes on (and exits 0)."""
+    """A warning: one line on stderr; the command goes on (and exits 0). Each once a command: a
+    map read for the check of the input and again by the renderer warns once."""
     import sys
 
+    if message in _WARNED:
+        return
+    _WARNED.add(message)
     print(f"lesson-app: warning: {message}", file=sys.stderr)

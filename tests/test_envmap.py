@@ -421,6 +421,22 @@ def test_small_negative_texels_are_clamped_with_one_warning(tmp_path, capfd):
     assert "neg.exr" in err[0] and "clamped 8 negative texels" in err[0] and "-0.0025" in err[0]
 
 
+def test_a_command_warns_once_however_often_it_reads_the_map(tmp_path, capfd):
+    """`render` reads the map to check the input, then the renderer reads it again: the
+    clamped texels are said once; the next command says it again."""
+    from lesson_app import cli
+
+    img = np.ones((16, 32, 3), np.float32)
+    img[3, 4:11, 1] = -1e-3
+    save_latlong_exr(tmp_path / "neg.exr", img, half=True)
+    argv = ["render", "--step", "env_shadows", "--env", str(tmp_path / "neg.exr"), "--size", "32x18",
+            "--out", str(tmp_path / "a.png")]
+    for _ in range(2):
+        assert cli.main(argv) == 0
+        err = [l for l in capfd.readouterr().err.splitlines() if "warning" in l]
+        assert len(err) == 1 and "clamped 7 negative texels" in err[0], err
+
+
 def test_unknown_names_and_missing_files(tmp_path, capfd):
     _fails(capfd, "studo", "unknown environment map 'studo'", "did you mean 'studio'", "sky, studio, white, sun, stage")
     _fails(capfd, tmp_path / "nowhere.exr", "nowhere.exr", "file not found")
