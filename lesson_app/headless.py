@@ -33,7 +33,7 @@ class Job:
     preset: str | None = None
     scene_source: str | None = None  # the name or file the scene was loaded from (--scene)
     # Engine options of the renderer (its attributes): the bench draws some points otherwise
-    # than the engine's defaults (hard lights one pass each, not batched), measure.renderer_for.
+    # than the engine's defaults (hard lights one pass each, not batched): renderer_for.
     options: dict = field(default_factory=dict)
 
     @staticmethod
@@ -109,6 +109,17 @@ def no_compute(off: bool = True):
         gpu.compute = before
 
 
+def renderer_for(gpu, job: Job, cache: bool = True) -> Renderer:
+    """The job's renderer, with the engine options it names (`Job.options`, its attributes:
+    the bench draws some points with the hard lights one pass each, not batched)."""
+    r = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=cache)
+    for name, value in job.options.items():
+        if not hasattr(r, name):
+            raise AttributeError(f"the renderer has no option {name}")
+        setattr(r, name, value)
+    return r
+
+
 _OWN = None  # the renderer of the last render() or render_frames() that was given none
 
 
@@ -119,9 +130,7 @@ def own_renderer(gpu, job: Job, cache: bool = True) -> Renderer:
     renderer's GL objects at most are alive."""
     global _OWN
     release_own_renderer()
-    _OWN = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=cache)
-    for name, value in job.options.items():  # engine options (Job.options), as the bench sets them
-        setattr(_OWN, name, value)
+    _OWN = renderer_for(gpu, job, cache)
     return _OWN
 
 

@@ -65,6 +65,7 @@ class Renderer:
         self.skip_unreached = True
         self._light_knobs: dict = {}  # light -> its knob view, this frame's (knobs_for)
         self._hard: set = set()  # lights this frame's budget shadows hard
+        self._batches: list = []  # this frame's batches of hard lights (batched)
         # At most this many lights a frame (None: all): a window's preview while the view moves.
         self.light_limit: int | None = None
         self.offered: list = []  # the lights the last frame had before the limit
@@ -191,17 +192,16 @@ class Renderer:
         out = [GBufferPass(self)]
         skipped = []
         inset = None  # the debug view's shadow map: the first shadowed light's
-        batched = self.batched(lights)
+        batched = self._batches  # this frame's batches of hard lights (render: Renderer.batched)
         for b in batched:
             out += [BatchDepthPass(self, b), BatchLightPass(self, b, first=(len(out) == 1))]
-        in_batch = {l.name for b in batched for l in b.lights}
-        for b in batched:
             for light in b.lights:
                 why = "hard light" if light.hard else "budget: too little light for a soft shadow"
                 skipped += [(f"{k}[{light.name}]", k, f"{why}: " + (
                     f"drawn in {k}[{b.name}]" if k in ("depth", "visibility") else "exact binary test instead"))
                     for k in (*PER_LIGHT, "visibility") if k in self.step.passes]
-        for i, light in enumerate(l for l in lights if l.name not in in_batch):
+        in_batch = {l.name for b in batched for l in b.lights}
+        for light in (l for l in lights if l.name not in in_batch):
             kinds = [k for k in PER_LIGHT if k in self.step.passes] if light.casts_shadows else []
             program = self.step.program
             if not light.casts_shadows:
@@ -335,7 +335,8 @@ class Renderer:
         self._hard = {b.name for b in frame.budget if b.hard}
         frame.caster_sets = {l.name: casters_in_frustum(frame.instances, frame.frusta[l.name])
                              for l in lights if l.casts_shadows}
-        for b in self.batched(lights):  # a batch's casters: those of any of its lights
+        self._batches = self.batched(lights)  # once a frame: the casters and passes read it
+        for b in self._batches:  # a batch's casters: those of any of its lights
             frame.caster_sets[b.name] = list({id(c): c for l in b.lights
                                               for c in frame.caster_sets[l.name]}.values())
         passes, skipped = self.passes(lights)

@@ -18,7 +18,7 @@ from lesson_app import accuracy_targets, basis_layout, engine_knobs, resources
 from lesson_app.errors import LessonError, near_miss
 from lesson_app.knobs import Knob, KnobValues
 from lesson_app.passes.base import STEP_PASSES
-from lesson_app.tomlio import load_toml
+from lesson_app.tomlio import load_toml, loads_toml
 
 _FIELDS = {"id", "title", "slide", "summary", "notice", "lesson", "extends", "drop", "program",
            "passes", "knobs", "choices", "defaults", "presets", "basis", "accuracy"}
@@ -254,13 +254,8 @@ def step_from_text(file_name: str, text: str) -> Step:
     """A step declared in TOML text as if it were the file `file_name` (NN_<id>.toml) after the
     project's steps, extending any of them: a combination a user would write (the bench's
     environment steps with another soft shadow)."""
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
-
     loaded = {s.id: s for s in all_steps()}
-    return _parse(resources.steps_dir() / file_name, tomllib.loads(text), loaded)
+    return _parse(resources.steps_dir() / file_name, loads_toml(text, file_name), loaded)
 
 
 _load_all = lru_cache(maxsize=None)(read_steps)

@@ -22,11 +22,16 @@ def load_toml(path: Path, empty: str = "is empty (0 bytes)") -> dict:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise LessonError(f"{display_path(path)}: cannot read ({e})") from None
+    return loads_toml(text, display_path(path))
+
+
+def loads_toml(text: str, where: str) -> dict:
+    """TOML text's tables; `where` names it in the error."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         # tomllib's message already ends with "(at line L, column C)"
-        raise LessonError(f"{display_path(path)}: TOML syntax error: {e}") from None
+        raise LessonError(f"{where}: TOML syntax error: {e}") from None
     except ValueError as e:  # an integer of more digits than Python converts (4300)
-        raise LessonError(f"{display_path(path)}: a number too long to read "
+        raise LessonError(f"{where}: a number too long to read "
                           f"({str(e).split(';')[0]})") from None

@@ -43,7 +43,7 @@ float hard_visibility(int i, vec3 p, vec3 normal, float cos_theta) {
     float cos_ray = clamp(abs(cos_theta), 0.05, 1.0);
     float cos_axis = clamp(abs(dot(normal, axis)), 0.0, 1.0);
     float gradient = sqrt(1.0 - cos_axis * cos_axis) / cos_ray;
-    float slope = u_slope_bias * (1.0 + 0.0) * gradient * texel / (range.y - range.x);
+    float slope = u_slope_bias * gradient * texel / (range.y - range.x);  // reach 0
     float d = (z - range.x) / (range.y - range.x) - (u_depth_bias + slope);
     ivec2 size = ivec2(range.w);
     vec2 at = vec2(clamp(ivec2(floor(uv * vec2(size))), ivec2(0), size - 1)) + tile.xy + 0.5;

@@ -130,6 +130,13 @@ def results_json(meta: dict, cases: list[dict], swimming: list | None = None) ->
     return json.dumps({**meta, "cases": cases, "temporal": swimming or []}, indent=1) + "\n"
 
 
+def swim_shares(swimming: list) -> dict:
+    """`scene/step/motion` -> (share, pixels) of each swimming figure (accuracy/temporal.py)."""
+    from lesson_app.accuracy.temporal import MOTIONS
+
+    return {f"{e['scene']}/{e['step']}/{m}": (e[m]["share"], e[m]["pixels"]) for e in swimming for m in MOTIONS}
+
+
 def bounds(meta: dict, cases: list[dict], swimming: list | None = None) -> dict:
     """Each case's figures turned into the bounds a later run must stay within."""
     out = {}
@@ -160,23 +167,21 @@ def bounds(meta: dict, cases: list[dict], swimming: list | None = None) -> dict:
             "size": list(meta["size"]), "samples": meta["samples"], "time": meta["time"],
             "renderer": meta["machine"]["renderer"], "cases": out,
             # Swimming held at today's share (accuracy/temporal.py), with the same margins.
-            "temporal": {f"{e['scene']}/{e['step']}/{m}": round(min(e[m]["share"] + MARGIN_ABS / 10
-                                                                    + MARGIN_REL * e[m]["share"]
-                                                                    + MARGIN_PIXELS / max(e[m]["pixels"], 1), 0.99), 5)
-                         for e in (swimming or []) for m in e if isinstance(e[m], dict)}}
+            "temporal": {key: round(min(share + MARGIN_ABS / 10 + MARGIN_REL * share
+                                        + MARGIN_PIXELS / max(pixels, 1), 0.99), 5)
+                         for key, (share, pixels) in swim_shares(swimming or []).items()}}
 
 
 def check_bounds(cases: list[dict], held: dict, swimming: list | None = None) -> list[str]:
     """Every way the run breaks a bound, one line each (empty: none)."""
     problems = []
     if swimming is not None:
-        measured = {f"{e['scene']}/{e['step']}/{m}": e[m]["share"] for e in swimming
-                    for m in e if isinstance(e[m], dict)}
+        measured = swim_shares(swimming)
         for key, bound in held.get("temporal", {}).items():
             if key not in measured:
                 problems.append(f"{key}: in the bounds, not measured")
-            elif measured[key] > bound:
-                problems.append(f"{key}: swimming share {measured[key]:.5f}, bound max {bound}")
+            elif measured[key][0] > bound:
+                problems.append(f"{key}: swimming share {measured[key][0]:.5f}, bound max {bound}")
     by_key = {case_key(c): c for c in cases}
     for key, entry in held["cases"].items():
         case = by_key.get(key)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lesson_app.bench import analysis
 from lesson_app.bench.analysis import COST_KNOBS, LECTURE_METHOD, UNIFORM_METHOD, comparable
 from lesson_app.bench.sweeps import BRUTE_FORCE, PER_LIGHT
 from lesson_app.steps import get_step
@@ -27,16 +28,6 @@ DEFAULTS = "defaults"  # the sweep of step 6's point at its own defaults
 
 def methods(rows: list, group: str) -> list[str]:
     return list(dict.fromkeys(r["method"] for r in rows if r["group"] == group and comparable(r)))
-
-
-def brute_force_methods(rows: list) -> list[str]:
-    return [m for m in dict.fromkeys(r["method"] for r in rows) if m.startswith(BRUTE_FORCE)]
-
-
-def cheapest(rows: list, method: str, target: float):
-    """The fastest row of `method` whose RMSE of V (the median over its seeds) reaches `target`."""
-    ok = [r for r in rows if r["method"] == method and comparable(r) and r["rmse"] <= target]
-    return min(ok, key=lambda r: r["gpu_ms"], default=None)
 
 
 def spread(row: dict) -> tuple[float, float]:
@@ -57,9 +48,11 @@ def at_targets(rows: list) -> list[dict]:
     out = []
     env = methods(rows, "environment")
     for t in TARGETS:
-        best = {m: cheapest(rows, m, t) for m in env}
-        bf = [best[m] for m in brute_force_methods(rows) if best.get(m) and PER_LIGHT not in m]
-        brute = min(bf, key=lambda r: r["gpu_ms"], default=None)
+        # The fastest row of each method whose RMSE of V (a random scheme's: the median over
+        # its seeds) reaches the target.
+        every = analysis.cheapest(rows, t)
+        best = {m: every.get(m) for m in env}
+        brute = analysis.best_brute_force(best)
         lecture = best.get(LECTURE_METHOD)
         entry = {"target": t, "cheapest": best, "lecture": lecture, "brute_force": brute}
         if lecture and brute:

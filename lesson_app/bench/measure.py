@@ -16,8 +16,7 @@ import statistics
 import time
 from dataclasses import dataclass, field
 
-from lesson_app.headless import FRAME_STEP, Job
-from lesson_app.renderer import Renderer
+from lesson_app.headless import FRAME_STEP, Job, renderer_for
 
 PASS_KINDS = ("split", "gbuffer", "depth", "basis", "filter", "visibility", "compose")
 
@@ -49,17 +48,6 @@ def by_kind(ms: dict) -> dict:
     return out
 
 
-def renderer_for(job: Job, gpu, cache: bool = False) -> Renderer:
-    """The job's renderer, with the engine options it names (`Job.options`: e.g. the hard
-    lights drawn one pass each, not batched)."""
-    r = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=cache)
-    for name, value in getattr(job, "options", {}).items():
-        if not hasattr(r, name):
-            raise AttributeError(f"the renderer has no option {name}")
-        setattr(r, name, value)
-    return r
-
-
 def time_jobs(jobs: list, gpu, frames: int, warmup: int, tick=None, repeats: int = 1) -> list[Timing]:
     """Time several jobs in turns: each renders its warm-up frames, then frame i of every job
     is rendered before frame i + 1 of any, `frames` frames a repeat, `repeats` times. On a
@@ -69,7 +57,7 @@ def time_jobs(jobs: list, gpu, frames: int, warmup: int, tick=None, repeats: int
     renderers, samples, last = [], [[] for _ in jobs], [None] * len(jobs)
     try:
         for job in jobs:
-            renderers.append(renderer_for(job, gpu))
+            renderers.append(renderer_for(gpu, job, cache=False))
             for _ in range(warmup):
                 renderers[-1].render(job.time)
                 gpu.ctx.finish()
@@ -144,7 +132,7 @@ def combine(scores: list[dict]) -> dict:
 
 def render_once(job: Job, gpu) -> dict:
     """The job's outputs from one frame (a seed's error, untimed)."""
-    r = renderer_for(job, gpu)
+    r = renderer_for(gpu, job, cache=False)
     try:
         return r.render(job.time).read()
     finally:
@@ -156,7 +144,7 @@ def static_reuse(job: Job, gpu, frames: int = 10) -> dict:
     pass graph saves: the shadow passes run on the first frame only). The shaders are compiled
     by a frame rendered beforehand and the cache emptied after it, so that frame 1 is one of
     running every pass, not of compiling."""
-    r = renderer_for(job, gpu, cache=True)
+    r = renderer_for(gpu, job, cache=True)
     try:
         r.render(job.time)
         gpu.ctx.finish()

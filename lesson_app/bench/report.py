@@ -10,6 +10,7 @@ import io
 import json
 import os
 import platform
+import time
 from pathlib import Path
 
 from lesson_app.bench import analysis
@@ -77,15 +78,11 @@ class LoadSampler:
     slows every point measured meanwhile): (seconds since the start, load) at each call."""
 
     def __init__(self):
-        import time
-
         self._start = time.perf_counter()
         self.samples: list = []
         self.sample()
 
     def sample(self) -> None:
-        import time
-
         if hasattr(os, "getloadavg"):
             self.samples.append((round(time.perf_counter() - self._start, 1), os.getloadavg()[0]))
 
@@ -178,8 +175,7 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
               "The area-light methods (steps 1 to 4) are compared with the truth of the scene's "
               "rect light at its declared size; steps 1 to 3 see that light as a point at its "
               "centre, and their error is that difference. The environment methods (step 6 "
-              "with either split, and brute force: N hard shadow maps along directions drawn "
-              "from the map in proportion to energy) are compared with the map "
+              "with either split, and brute force) are compared with the map "
               "importance-sampled. Brute force: N hard shadow maps along directions chosen from the "
               "map by i.i.d. importance sampling, stratified importance sampling (both at "
               "several seeds) or median cut (bench/brute_force.py), drawn as the engine batches hard "

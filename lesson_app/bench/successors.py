@@ -78,10 +78,10 @@ def _time(jobs, gpu, config: Config) -> list[dict]:
 
     out = []
     for t in time_jobs(jobs, gpu, config.frames, config.warmup, repeats=config.repeats):
-        shadow = lambda kinds: sum(kinds.get(k, 0.0) for k in ("depth", "basis", "filter", "visibility"))
         lo, hi = t.spread
-        shared = t.gpu_ms - shadow(t.pass_ms)  # the G-buffer and composition, as the median frame's
-        out.append({"pass_ms": t.pass_ms, "shadow_ms": shadow(t.pass_ms),
+        shadow = sum(t.pass_ms.get(k, 0.0) for k in ("depth", "basis", "filter", "visibility"))
+        shared = t.gpu_ms - shadow  # the G-buffer and composition, as the median frame's
+        out.append({"pass_ms": t.pass_ms, "shadow_ms": shadow,
                     "shadow_ms_lo": lo - shared, "shadow_ms_hi": hi - shared, "frame_ms": t.wall_ms})
     return out
 

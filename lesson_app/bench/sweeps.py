@@ -90,7 +90,7 @@ class Point:
     batch: str = ""
     scheme: str = ""  # brute force: how its directions are chosen (bench/brute_force.py)
     seeds: tuple = ()  # brute force's random schemes: each seed's error; the first is timed
-    options: tuple = ()  # ((renderer attribute, value), ...): measure.renderer_for
+    options: tuple = ()  # ((renderer attribute, value), ...): headless.renderer_for
 
     @property
     def brute_force(self) -> bool:

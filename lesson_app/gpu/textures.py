@@ -175,9 +175,7 @@ class TexturePool:
                 total += w * h * comps * _BYTES[dtype] * max(layers, 1)
             elif spec[0] == "buf":
                 total += spec[1]
-            elif spec[0] == "depth_texture":
-                total += spec[1][0] * spec[1][1] * 4
-            else:
+            else:  # a depth renderbuffer or depth texture: 4 bytes a texel
                 total += spec[1][0] * spec[1][1] * 4
         return total
 
