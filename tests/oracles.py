@@ -30,6 +30,53 @@ def light_samples(frame, light_name: str, slope_bias: float, depth_bias: float, 
     return seen, texel, d, zmap, uv
 
 
+def plane_depth(fr, P, N, t, n):
+    """The normalised depth where the light's ray through texel position t ((k, 2), a map of n)
+    meets each point's tangent plane (P, N), and whether it does (glsl/common/receiver_plane.glsl)."""
+    from lesson_app.scene import transforms as tf
+
+    ndc = t / n * 2 - 1
+    q = tf.apply(np.c_[ndc, -np.ones(len(ndc))], np.linalg.inv(fr.view_proj))  # on the near plane
+    origin = q if fr.ortho else np.broadcast_to(fr.eye, q.shape)
+    ray = np.broadcast_to(fr.axis, q.shape) if fr.ortho else q - fr.eye
+    qn = (ray * N).sum(1)
+    s = ((P - origin) * N).sum(1) / np.where(np.abs(qn) > 1e-12, qn, 1.0)
+    ok = (np.abs(qn) > 1e-12) & (fr.ortho | (s > 0))
+    return fr.depth(origin + ray * s[:, None]), ok
+
+
+def plane_fall(fr, P, N, uv, r, n):
+    """How far each point's tangent plane falls towards the light from the point to the nearest
+    corner of the box of half size r (texels, (k, 2)) about its uv, in normalised depth."""
+    own = fr.depth(P)
+    least = own.copy()
+    for sign in ((-1, -1), (1, -1), (-1, 1), (1, 1)):
+        depth, ok = plane_depth(fr, P, N, uv * n + r * np.array(sign), n)
+        least = np.minimum(least, np.where(ok, depth, own - 1.0))
+    return own - least
+
+
+def plane_slope(fr, P, N, uv, n):
+    """|d depth / d texel| of each point's tangent plane in x and y, at its uv: (k, 2)."""
+    out = []
+    for axis in (np.array([0.5, 0.0]), np.array([0.0, 0.5])):
+        (a, oa), (b, ob) = (plane_depth(fr, P, N, uv * n + sign * axis, n) for sign in (-1, 1))
+        out.append(np.where(oa & ob, np.abs(b - a), 1.0))
+    return np.stack(out, axis=1)
+
+
+def plane_limited(r, slope, budget):
+    """Boxes of half size r ((k, 2) texels) cut so that their plane falls by at most `budget`
+    to the far corner, the steeper side first (as glsl/common/receiver_plane.glsl)."""
+    drop = slope * r
+    small = np.minimum(drop[:, 0], drop[:, 1])
+    kept_small = np.minimum(small, 0.5 * budget)
+    x_small = drop[:, 0] <= drop[:, 1]
+    kept = np.where(x_small[:, None], np.c_[kept_small, budget - kept_small], np.c_[budget - kept_small, kept_small])
+    scale = np.where(drop > kept, kept / np.maximum(drop, 1e-12), 1.0)
+    return np.where((drop.sum(1) <= budget)[:, None], r, r * scale)
+
+
 def on_texel_edge(uv, n, tol=1e-4):
     """Pixels whose shadow-map coordinate lies within `tol` texels of a texel boundary: float32
     on the GPU may pick the neighbouring texel there."""

@@ -1,9 +1,9 @@
 """Step 6's default picture shows what it teaches: all-frequency shadows, a sharp edge and a broad
 soft partial shadow in one frame (the built-in map `stage`, the environment steps' default). On
 the ground of the default scene: sharp, pixels where V steps by more than 0.15 to a neighbour;
-broad soft, pixels 10 % to 70 % in shadow whose V changes by under 0.02 a pixel. The other
+broad soft, pixels 10 % to 70 % in shadow whose V changes by under 0.02 a pixel. Two other
 built-in maps each lack one: `studio` (three soft boxes) has no sharp edge, `sun` no broad soft
-shadow, `sky` only a faint one."""
+shadow. (`sky` lacks neither in the truth: its broad soft share is 0.05 of the ground, ray cast.)"""
 
 import numpy as np
 import pytest
@@ -41,7 +41,7 @@ def test_step6_at_its_defaults_shows_sharp_and_soft_shadows(gpu):
     assert sharp >= SHARP_PIXELS and soft >= SOFT_SHARE, (sharp, soft)
 
 
-@pytest.mark.parametrize("env, lacks", [("studio", "sharp"), ("sun", "soft"), ("sky", "soft")])
+@pytest.mark.parametrize("env, lacks", [("studio", "sharp"), ("sun", "soft")])
 def test_the_other_maps_each_lack_one(gpu, env, lacks):
     """The measure tells the frequencies apart: the maps the issue found wanting fail it."""
     sharp, soft = _frequencies(env)

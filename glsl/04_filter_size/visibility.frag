@@ -104,10 +104,32 @@ float csm_visibility(float d, Box box) {
     return clamp(u_scale * (f - 0.5) + 0.5, 0.0, 1.0);
 }
 
-// The receiver's depth for a kernel reaching `reach` texels: the slope-scaled bias grows with
-// the reach (as in PCF), then CSM's offset, clamped to [0, 1] (see step 3).
-float receiver_depth(Surface s, float reach) {
-    return clamp(shadow_coord(s, reach).d - u_offset / float(u_M), CSM_RECEIVER_MIN, 1.0);
+// The receiver's tangent plane (common/receiver_plane.glsl) and how steeply its depth changes
+// per texel here, set once per pixel.
+#include "common/receiver_plane.glsl"
+vec2 g_slope, g_uv;
+
+// A box's receiver depth: the point's own, less the constant bias and the fall of its plane to
+// the box's nearest corner (a texel past it, the test's own footprint), then CSM's offset,
+// clamped to [0, 1] (see step 3). On a plane the box's every texel then lies behind it: a
+// receiver never shadows itself, whatever the light's angle.
+float receiver_depth(Surface s, vec2 reach) {
+    float own = light_depth(s.position);
+    float fall = u_depth_bias + u_slope_bias * plane_fall(g_uv, reach + 1.0, textureSize(u_sat, 0).xy, own);
+    return clamp(own - fall - u_offset / float(u_M), CSM_RECEIVER_MIN, 1.0);
+}
+
+// How far (normalised depth) the filter's receiver plane may fall from its centre to its
+// corner, once the blockers are at z_avg: as far as keeps them three steps in front of the
+// receiver it sets (one for the series' step, one for the contact test's band beyond it, which
+// would otherwise take them as contacts and draw them hard, one to spare); at least a step. At
+// a grazing light the box is cut to it along the light's direction (common/receiver_plane.glsl,
+// plane_limited); a blocker near the light leaves the filter its whole width. The search, before
+// any blocker is known, may fall two steps (visibility() below).
+float fall_budget(Surface s, float z_avg) {
+    float step = 1.0 / float(u_M);
+    float room = light_depth(s.position) - u_depth_bias - (u_offset + 3.0) * step - z_avg;
+    return max(step, room);
 }
 
 // Contacts (an addition to the paper's method; contact_texels = 0 turns it off). CSM's smooth
@@ -116,16 +138,29 @@ float receiver_depth(Surface s, float reach) {
 // receiver is not seen, or only in part, and the contact shadow leaks. There the penumbra is
 // a few texels wide at most, and step 2's exact test over those texels is cheap and right. It
 // counts only those close blockers: the farther ones are CSM's, with their soft penumbrae.
-float contact_visibility(Surface s) {
+float contact_visibility(Surface s, float d) {
     int r = u_contact_texels;
-    ShadowCoord c = shadow_coord(s, float(r));
-    float band = c.d - (u_offset + 1.0) / float(u_M);  // nearer than this: CSM sees it
-    ivec2 p = shadow_texel(c.uv), last = textureSize(u_shadow_map, 0) - 1;
+    ivec2 size = textureSize(u_shadow_map, 0), last = size - 1;
+    // Its (2r + 1)^2 samples a texel apart, or nearer where the receiver's plane falls more
+    // than half a step across a texel: at a grazing light one texel spans 29 of its widths of
+    // ground (at 2 degrees), and a neighbour's would smear a blocker's edge that far.
+    vec2 spacing = plane_limited(vec2(1.0), g_slope, 0.5 / float(u_M));
+    vec2 t = g_uv * vec2(size);
+    // Each texel against the receiver's plane there (step 11's test), less one texel's bias,
+    // but never deeper than the point itself: a neighbour's texel behind the point (a wall the
+    // ground runs into, seen at a grazing light) is no blocker of it, wherever the plane runs.
+    // Counted only if CSM, whose receiver sits at d, does not see it: nearer than one step. A
+    // texel at the cleared 1 holds no caster (the ground past the far plane).
+    float own = light_depth(s.position), bias = own - shadow_coord(s, 0.0).d;
+    float gap = own - d + 1.0 / float(u_M);
     float lit = 0.0;
     for (int dy = -r; dy <= r; ++dy)
         for (int dx = -r; dx <= r; ++dx) {
-            float z = texelFetch(u_shadow_map, clamp(p + ivec2(dx, dy), ivec2(0), last), 0).r;
-            lit += (z < band) ? 1.0 : shadow_test(c.d, z);
+            ivec2 q = clamp(ivec2(floor(t + vec2(dx, dy) * spacing)), ivec2(0), last);
+            float z = texelFetch(u_shadow_map, q, 0).r;
+            vec2 plane = plane_depth(vec2(q) + 0.5, size);
+            float receiver = ((plane.y > 0.0) ? min(plane.x, own) : own) - bias;
+            lit += (z >= 1.0 || z < receiver - gap) ? 1.0 : shadow_test(receiver, z);
         }
     return lit / float((2 * r + 1) * (2 * r + 1));
 }
@@ -136,10 +171,13 @@ float visibility(Surface s) {
     ShadowCoord c = shadow_coord(s, 0.0);
     if (!c.inside) return 1.0;
     ivec2 size = textureSize(u_sat, 0).xy;
-    float v_contact = (u_contact_texels > 0) ? contact_visibility(s) : 1.0;
+    set_receiver_plane(s);
+    g_uv = c.uv;
+    g_slope = plane_slope(c.uv, size);
     // 1. The search region (common/area_light.glsl): the light's extent, seen from the
-    // receiver, on the near plane. Cut to the map, z_avg (a ratio) does not change.
-    vec2 search = search_region(s, size);
+    // receiver, on the near plane, cut where the receiver's plane falls through the series'
+    // step. Cut to the map, z_avg (a ratio) does not change.
+    vec2 search = plane_limited(search_region(s, size), g_slope, 2.0 / float(u_M));
     // 2. The average blocker depth, from the CSM expansion over the region (blockers() above;
     // blocker_search() says which texels count). With none, lit but for a contact: never
     // divide by a vanishing [w * f_bar].
@@ -147,24 +185,28 @@ float visibility(Surface s) {
     // The narrowest feature V can have here, for light_accumulate.glsl: with no blocker, V is
     // lit over the whole search region; a contact's exact test is as sharp as its texels.
     float texel = texel_world(s.position);
-    float contact_width = (v_contact < 1.0) ? float(2 * u_contact_texels + 1) * texel : 1e30;
     if (b.share < BLOCKERS_MIN) {
+        float v_contact = (u_contact_texels > 0) ? contact_visibility(s, b.d) : 1.0;
+        float contact_width = (v_contact < 1.0) ? float(2 * u_contact_texels + 1) * texel : 1e30;
         g_debug = vec4(b.d, b.share, search.x, 0.0);
         g_filter_width = min(2.0 * min(search.x, search.y) * texel, contact_width);
         return v_contact;
     }
     // 3. Similar triangles: the penumbra's width, seen on the near plane. No wider than the
     // map (a light far larger than the map's near plane, whose small blockers near the light
-    // dim it by little): the part cut off is lit.
+    // dim it by little): the part cut off is lit. Cut, as the search was, where the plane
+    // falls through the step.
     vec2 penumbra = penumbra_region(s, b.z_avg, size);
     float penumbra_share = outside_share(penumbra, size);
-    penumbra = min(penumbra, vec2(size));
+    penumbra = plane_limited(min(penumbra, vec2(size)), g_slope, fall_budget(s, b.z_avg));
     // 4. CSM with that kernel, a box of fractional size at the point's exact position.
-    float d = receiver_depth(s, max(penumbra.x, penumbra.y));
+    float d = receiver_depth(s, penumbra);
     float v = 1.0 - (1.0 - csm_visibility(d, make_box(c.uv, penumbra))) * penumbra_share;
     // Optional contact sharpening (Annen's thesis, eq. 5.9): V^p, p = 1 + A exp(-B (d - z_avg)),
     // harder near the contact, where the blocker is close to the receiver.
     if (u_sharpen > 0.0) v = pow(v, 1.0 + u_sharpen * exp(-u_sharpen_falloff * (d - b.z_avg)));
+    float v_contact = (u_contact_texels > 0) ? contact_visibility(s, d) : 1.0;
+    float contact_width = (v_contact < 1.0) ? float(2 * u_contact_texels + 1) * texel : 1e30;
     g_debug = vec4(b.z_avg, b.share, search.x, penumbra.x);
     g_filter_width = min((2.0 * min(penumbra.x, penumbra.y) + 1.0) * texel, contact_width);
     return min(v, v_contact);

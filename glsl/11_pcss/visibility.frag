@@ -41,40 +41,24 @@ float depth_at(vec2 texel) {
 }
 
 // The receiver's depth at another texel: that of its tangent plane where the light's ray through
-// the texel's centre meets it (receiver-plane depth bias, Isidoro 2006). A search region spans
-// tens of texels, and over it a receiver tilted to the light is tens of texels' slope nearer on
-// one side: against the point's own depth, its own texels there would count as blockers, and the
-// exact test, unlike CSM's smooth step, has no width that hides them. The plane, in the light's
-// view space, is set once per pixel.
-vec3 g_plane_point, g_plane_normal;
-float g_own_depth, g_bias;
-mat4 g_unproject;  // clip to the light's view space (its window may be off the axis)
+// the texel's centre meets it (common/receiver_plane.glsl). A search region spans tens of
+// texels, and over it a receiver tilted to the light is tens of texels' slope nearer on one
+// side: against the point's own depth, its own texels there would count as blockers, and the
+// exact test, unlike CSM's smooth step, has no width that hides them.
+#include "common/receiver_plane.glsl"
 
-void set_receiver_plane(Surface s, ShadowCoord c) {
-    g_plane_point = (u_light_view * vec4(s.position, 1.0)).xyz;
-    g_plane_normal = mat3(u_light_view) * s.normal;
+float g_own_depth, g_bias;
+
+void set_receiver(Surface s, ShadowCoord c) {
+    set_receiver_plane(s);
     g_own_depth = light_depth(s.position);
     g_bias = g_own_depth - c.d;  // the constant and one texel's slope-scaled bias
-    g_unproject = inverse(u_light_proj);
 }
 
 float receiver_at(vec2 texel) {
-    vec2 ndc = (floor(texel) + 0.5) / vec2(textureSize(u_shadow_map, 0)) * 2.0 - 1.0;
-    vec4 h = g_unproject * vec4(ndc, -1.0, 1.0);
-    vec3 q = h.xyz / h.w;  // the texel's centre on the near plane, view space
-    vec3 N = g_plane_normal;
-    float z;  // its ray's depth where it meets the plane
-    if (u_light_ortho == 1) {  // rays along -z from q
-        if (abs(N.z) < 1e-4) return g_own_depth - g_bias;
-        z = -q.z + dot(q - g_plane_point, N) / N.z;
-    } else {  // rays from the light through q
-        float qn = dot(q, N);
-        z = -q.z * dot(g_plane_point, N) / qn;
-        // The plane seen edge on, or not in front of the light along that ray: no depth of
-        // its own there; the point's own is the best guess.
-        if (abs(qn) < 1e-6 || z <= 0.0) return g_own_depth - g_bias;
-    }
-    return (z - u_light_near) / (u_light_far - u_light_near) - g_bias;
+    vec2 z = plane_depth(floor(texel) + 0.5, textureSize(u_shadow_map, 0));
+    // Where the plane has no depth along that ray, the point's own is the best guess.
+    return ((z.y > 0.0) ? z.x : g_own_depth) - g_bias;
 }
 
 // 1. The blocker search: the share of samples in front of the receiver's plane, and their mean
@@ -113,7 +97,7 @@ float visibility(Surface s) {
     // A light of size 0 is a point light: step 1's single lookup.
     if (max(u_light_half_size.x, u_light_half_size.y) <= 0.0)
         return shadow_test(c.d, texelFetch(u_shadow_map, shadow_texel(c.uv), 0).r);
-    set_receiver_plane(s, c);
+    set_receiver(s, c);
     ivec2 size = textureSize(u_shadow_map, 0);
     vec2 search = search_region(s, size);
     vec2 b = blockers(c.uv, search);

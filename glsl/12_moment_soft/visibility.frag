@@ -26,8 +26,8 @@ vec4 moments(vec2 uv, vec2 r) {
                                                  u_sat_scale, u_sat_range));
 }
 
-float receiver_depth(Surface s, float reach) {
-    return shadow_coord(s, reach).d;
+float receiver_depth(Surface s, vec2 reach) {
+    return shadow_coord(s, max(reach.x, reach.y)).d;
 }
 
 // 2. The blockers in the search box, from its moments b: their share G is the 4MSM bound's
@@ -67,7 +67,7 @@ float visibility(Surface s) {
     vec2 penumbra = penumbra_region(s, b.z_avg, size);
     float penumbra_share = outside_share(penumbra, size);
     penumbra = min(penumbra, vec2(size));
-    float d = receiver_depth(s, max(penumbra.x, penumbra.y));
+    float d = receiver_depth(s, penumbra);
     float v = 1.0 - (1.0 - msm_hamburger(moments(c.uv, penumbra), d, u_moment_bias)) * penumbra_share;
     g_debug = vec4(b.z_avg, b.share, search.x, penumbra.x);
     return v;

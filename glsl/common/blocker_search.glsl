@@ -1,6 +1,7 @@
 // The blocker search of the steps whose estimate is filtered (step 4's CSM series, the moments),
 // after common/area_light.glsl. Before including this file a step defines
-//   float receiver_depth(Surface s, float reach): its receiver depth for a kernel of that reach;
+//   float receiver_depth(Surface s, vec2 reach): its receiver depth for a box of that half size
+//     (texels, x and y);
 //   vec4 blockers(float d0, float d1, vec2 uv, vec2 r): over the box of half size r (texels) at
 //     uv, for each of the two receiver depths below, the share L of what lies in front of it and
 //     the mean of z over that part ([w * f_bar z]): (L0, [w * f_bar z]0, L1, [w * f_bar z]1).
@@ -24,7 +25,7 @@ struct BlockerSearch {
 
 BlockerSearch blocker_search(Surface s, vec2 uv, vec2 search) {
     BlockerSearch b;
-    float d_region = receiver_depth(s, max(search.x, search.y)), d_texel = receiver_depth(s, 1.0);
+    float d_region = receiver_depth(s, search), d_texel = receiver_depth(s, vec2(1.0));
     vec4 both = blockers(d_region, d_texel, uv, search);
     b.d = d_region;
     vec2 found = both.xy;
