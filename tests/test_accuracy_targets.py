@@ -16,29 +16,27 @@ from test_accuracy import BOUNDS
 # (scene, case, figure): (measured at the quick size, why it misses the target)
 _CSM_LEAK = "CSM's truncated series leaks where the receiver lies just behind its blocker across the filter"
 _PCSS_SEARCH = "PCSS's 6 x 6 blocker search and 12 x 12 filter undersample a close or thin blocker's penumbra"
-_MOMENTS = ("the 4MSM blocker estimate places lit texels at the receiver's depth (Peters et al. 2016 "
-            "estimate over the depths in front of the receiver)")
+_MOMENTS = ("the blocker depth from four moments, the lit share placed at the receiver: too deep where "
+            "lit texels lie behind it, and no estimate tried was better on every scene (docs/soft_shadows.md)")
 _ENV_MESH = "the split's soft lights at the step's budget leak under a mesh's thin parts"
 KNOWN = {
     ("gap_0p5", "pcss", "shadow_rmse"): (0.1247, _PCSS_SEARCH),
     ("gap_1", "pcss", "shadow_rmse"): (0.1020, _PCSS_SEARCH),
-    ("gap_1", "moment_soft", "shadow_rmse"): (0.1577, _MOMENTS),
     ("grazing_2", "csm", "leak"): (0.2574, _CSM_LEAK),
     ("grazing_2", "pcss", "shadow_rmse"): (0.1325, _PCSS_SEARCH),
-    ("grazing_2", "moment_soft", "shadow_rmse"): (0.2400, _MOMENTS),
     ("grazing_5", "csm", "leak"): (0.1782, _CSM_LEAK),
-    ("grazing_5", "moment_soft", "shadow_rmse"): (0.1006, _MOMENTS),
+    ("grazing_5", "moment_soft", "shadow_rmse"): (0.0688, _MOMENTS),
     ("grazing_10", "csm", "leak"): (0.2330, _CSM_LEAK),
-    ("grazing_10", "moment_soft", "shadow_rmse"): (0.0895, _MOMENTS),
+    ("grazing_10", "moment_soft", "shadow_rmse"): (0.0886, _MOMENTS),
     ("near_light", "moment_soft", "shadow_rmse"): (0.0530, _MOMENTS),
     ("deep_range", "pcss", "leak"): (1.0000, "blockers next to a large light: PCSS's search region, cut at the near plane, misses them all"),
     ("deep_range", "pcss", "shadow_rmse"): (0.8554, "as its leak on deep_range"),
     ("thin", "csm+contact", "leak"): (0.2154, "the contact preset's 32 terms do not resolve a 0.7 % plate's gap"),
     ("thin", "pcss", "shadow_rmse"): (0.1675, _PCSS_SEARCH),
-    ("thin", "moment_soft", "shadow_rmse"): (0.2448, _MOMENTS),
+    ("thin", "moment_soft", "shadow_rmse"): (0.2461, _MOMENTS),
     ("spot", "env_shadows", "shadow_rmse"): (0.1288, _ENV_MESH),
     ("spot", "env_shadows", "leak"): (0.1277, _ENV_MESH),
-    ("spot", "moment_soft", "shadow_rmse"): (0.1066, _MOMENTS),
+    ("spot", "moment_soft", "shadow_rmse"): (0.1024, _MOMENTS),
     ("teapot", "csm", "leak"): (0.1255, _CSM_LEAK + " (the spout and handle against the body)"),
     ("teapot", "env_shadows", "shadow_rmse"): (0.1299, _ENV_MESH),
     ("teapot", "env_shadows", "leak"): (0.2745, _ENV_MESH),

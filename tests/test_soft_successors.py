@@ -240,7 +240,8 @@ def test_moment_soft_against_numpy_from_the_read_back_table(gpu):
     """The blocker estimate and the 4MSM bound recomputed in float64 from the read-back summed-
     area table (its per-texel fixed-point moments, by differences), against the GPU's; and the
     same from exact moments of the read-back depth map: what the table's fixed point costs."""
-    result, job, debug = render("moment_soft", "contact", ["shadow_map_size=256"])
+    # The moments alone: the contact test's exact 3 x 3 (step 4's, tested there) is off.
+    result, job, debug = render("moment_soft", "contact", ["shadow_map_size=256", "contact_texels=0"])
     k, frame = job.knobs, result.frame
     bias = k["moment_bias"]
     theta, theta_inv, offset = _msm_matrices()
@@ -318,7 +319,9 @@ def test_moment_soft_against_numpy_from_the_read_back_table(gpu):
 def test_moment_soft_presets_do_what_they_say(gpu, truths):
     truth = truths("gap_1")
     lit = (truth["V"] > 0.999) & (truth["A"] > 0) & (truth["E"] > 0)
-    out = {p: render("moment_soft", "gap_1", preset=p)[0] for p in (None, "bias_low", "bias_high")}
+    # The moment bias alone: the contact test (whose 3 x 3 texels grey a few lit pixels beside a
+    # contact shadow, as step 4's do) is off.
+    out = {p: render("moment_soft", "gap_1", ["contact_texels=0"], preset=p)[0] for p in (None, "bias_low", "bias_high")}
     speckles = {p: int((r.outputs["V"][lit] < 0.9).sum()) for p, r in out.items()}
     assert speckles[None] <= 2 and speckles["bias_low"] >= 20, speckles
     leak = {p: figures(r, truth)["leak"] for p, r in out.items()}

@@ -20,7 +20,6 @@ uniform int u_normalise;
 uniform int u_filter;  // FILTER_SAT or FILTER_MIP (the knob's choices)
 uniform float u_sharpen;  // A of Annen's thesis, eq. 5.9
 uniform float u_sharpen_falloff;  // B
-uniform int u_contact_texels;  // the exact test's reach at contacts; 0: CSM alone
 uniform usampler2DArray u_sat;
 uniform sampler2DArray u_filtered;  // mip: the basis and its mip chain
 uniform float u_sat_scale;
@@ -135,34 +134,15 @@ float fall_budget(Surface s, float z_avg) {
 // Contacts (an addition to the paper's method; contact_texels = 0 turns it off). CSM's smooth
 // step is about 1/M of the depth range wide, and the offset that keeps lit surfaces lit moves
 // the receiver half of that towards the light: a blocker closer than (offset + 1) / M to its
-// receiver is not seen, or only in part, and the contact shadow leaks. There the penumbra is
-// a few texels wide at most, and step 2's exact test over those texels is cheap and right. It
-// counts only those close blockers: the farther ones are CSM's, with their soft penumbrae.
+// receiver is not seen, or only in part, and the contact shadow leaks. The exact test of
+// common/contact_test.glsl takes the blockers CSM, whose receiver sits at d, does not see:
+// nearer than one step in front of it. Its samples close in where the plane falls by more
+// than half a step across a texel.
+#include "common/contact_test.glsl"
+
 float contact_visibility(Surface s, float d) {
-    int r = u_contact_texels;
-    ivec2 size = textureSize(u_shadow_map, 0), last = size - 1;
-    // Its (2r + 1)^2 samples a texel apart, or nearer where the receiver's plane falls more
-    // than half a step across a texel: at a grazing light one texel spans 29 of its widths of
-    // ground (at 2 degrees), and a neighbour's would smear a blocker's edge that far.
-    vec2 spacing = plane_limited(vec2(1.0), g_slope, 0.5 / float(u_M));
-    vec2 t = g_uv * vec2(size);
-    // Each texel against the receiver's plane there (step 11's test), less one texel's bias,
-    // but never deeper than the point itself: a neighbour's texel behind the point (a wall the
-    // ground runs into, seen at a grazing light) is no blocker of it, wherever the plane runs.
-    // Counted only if CSM, whose receiver sits at d, does not see it: nearer than one step. A
-    // texel at the cleared 1 holds no caster (the ground past the far plane).
-    float own = light_depth(s.position), bias = own - shadow_coord(s, 0.0).d;
-    float gap = own - d + 1.0 / float(u_M);
-    float lit = 0.0;
-    for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx) {
-            ivec2 q = clamp(ivec2(floor(t + vec2(dx, dy) * spacing)), ivec2(0), last);
-            float z = texelFetch(u_shadow_map, q, 0).r;
-            vec2 plane = plane_depth(vec2(q) + 0.5, size);
-            float receiver = ((plane.y > 0.0) ? min(plane.x, own) : own) - bias;
-            lit += (z >= 1.0 || z < receiver - gap) ? 1.0 : shadow_test(receiver, z);
-        }
-    return lit / float((2 * r + 1) * (2 * r + 1));
+    float own = light_depth(s.position), step = 1.0 / float(u_M);
+    return contact_visibility(s, g_uv, g_slope, own - d + step, 0.5 * step);
 }
 
 #include "common/blocker_search.glsl"

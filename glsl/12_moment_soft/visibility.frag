@@ -4,11 +4,14 @@
 // 2M Fourier basis images, both read from one summed-area table:
 //   1. the search region (common/area_light.glsl, as step 4);
 //   2. the average blocker depth from the four moments over it;
-//   3. the penumbra by similar triangles, and the Hamburger 4MSM bound over a box of that size.
+//   3. the penumbra by similar triangles, and the Hamburger 4MSM bound over a box of that size;
+// and, as step 4, the exact test over a few texels at contacts, where the bound bleeds light.
 #include "common/light_pass.glsl"
 #include "common/sat.glsl"
 #include "common/area_light.glsl"
 #include "10_msm/msm.glsl"
+#include "common/receiver_plane.glsl"
+#include "common/contact_test.glsl"
 
 uniform float u_moment_bias;
 uniform usampler2DArray u_sat;
@@ -52,15 +55,29 @@ vec4 blockers(float d0, float d1, vec2 uv, vec2 r) {
 
 #include "common/blocker_search.glsl"
 
+// Contacts (an addition to the paper's method, as step 4's; contact_texels = 0 turns it off).
+// The 4MSM bound bleeds light where blockers stand close in front of their receiver: for two
+// depth clusters, blockers of share G = 0.5 at 2 % of the depth range in front of the lit
+// ones, it finds 0.39 of them, at 1 % 0.26; a share of 0.05 vanishes within 5 % (numpy, the
+// step's bias). Wide boxes see the most such texels: a correct penumbra at a contact is lit
+// through. The exact test over 3 x 3 texels takes the blockers within a tenth of the depth
+// range, where the bound loses more than a quarter of a small share even at 20 %; its samples
+// close in where the receiver's plane falls by more than an eighth of that across a texel.
+const float CONTACT_GAP = 0.1;
+
 float visibility(Surface s) {
     ShadowCoord c = shadow_coord(s, 0.0);
     if (!c.inside) return 1.0;
     ivec2 size = textureSize(u_sat, 0).xy;
     vec2 search = search_region(s, size);
+    set_receiver_plane(s);
+    float v_contact = (u_contact_texels > 0)
+                      ? contact_visibility(s, c.uv, plane_slope(c.uv, size), CONTACT_GAP, CONTACT_GAP / 8.0)
+                      : 1.0;
     BlockerSearch b = blocker_search(s, c.uv, search);
-    if (b.share < BLOCKERS_MIN) {  // no blocker: lit, never divided by a vanishing G
+    if (b.share < BLOCKERS_MIN) {  // no blocker: lit (but for a contact), never divided by a vanishing G
         g_debug = vec4(b.d, b.share, search.x, 0.0);
-        return 1.0;
+        return v_contact;
     }
     // 3. The penumbra, cut to the map as in step 4 (the part cut off is lit), and the 4MSM bound
     // of step 10 over it: one more box of the same table.
@@ -70,7 +87,7 @@ float visibility(Surface s) {
     float d = receiver_depth(s, penumbra);
     float v = 1.0 - (1.0 - msm_hamburger(moments(c.uv, penumbra), d, u_moment_bias)) * penumbra_share;
     g_debug = vec4(b.z_avg, b.share, search.x, penumbra.x);
-    return v;
+    return min(v, v_contact);
 }
 
 #include "common/light_accumulate.glsl"
