@@ -222,17 +222,34 @@ def test_an_orbit_keeps_the_camera_s_distance_and_height():
 
 
 def test_swimming_is_the_refit_alone(gpu):
-    """No move: the held and the refitted frusta are the same, nothing swims. A move that
-    refits the frusta (the default scene's key light is cut to the view) changes some pixels;
-    one that does not (near_light's frustum is set by the blocker at the light) changes none."""
+    """No move: the held and the refitted frusta are the same, nothing swims. Orbits of a degree
+    a frame keep the quantised fit's texels (lights/frustum.py): nothing swims either, though the
+    window moves; a large move changes its size, and pixels with it. A move that refits nothing
+    (near_light's frustum is set by the blocker at the light) changes none."""
     from lesson_app import headless
     from lesson_app.accuracy import temporal
 
     job = headless.Job.make("pcf", "default", (96, 72), 0.0)
     still = temporal.swim(job, gpu, 0.0)
     assert still["share"] == 0.0 and still["mean_change"] == 0.0 and still["pixels"] > 1000
-    assert temporal.swim(job, gpu, 3.0)["mean_change"] > 0.0
+    assert temporal.swim(job, gpu, 1.0)["share"] == 0.0
+    large = temporal.swim(job, gpu, 20.0, frames=2)
+    assert large["mean_change"] > 0.0 and large["moved"] >= 1
     assert temporal.swim(headless.Job.make("pcf", "near_light", (96, 72), 0.0), gpu, 3.0)["share"] == 0.0
+
+
+def test_a_moving_blocker_is_measured_against_the_truth_s_own_change(gpu):
+    """Under a still camera the step's change of V is set against the truth's, ray cast with the
+    same rays: a scene where nothing moves gives exactly 0 (both are repeatable), the dancer of
+    the default scene a change somewhere in the frames."""
+    from lesson_app import headless
+    from lesson_app.accuracy import measure, temporal
+
+    truths = measure.Truths(gpu, 8)
+    still = temporal.flicker(headless.Job.make("pcf", "near_light", (64, 48), 0.0), gpu, truths, "near_light", frames=2)
+    assert still["pixels"] > 500 and still["mean_change"] == 0.0
+    moving = temporal.flicker(headless.Job.make("shadow_map", "default", (64, 48), 0.0), gpu, truths, "default", frames=2)
+    assert moving["pixels"] > 500 and moving["mean_change"] > 0.0
 
 
 def test_the_quick_run_measures_every_step_s_swimming(quick):

@@ -1,6 +1,8 @@
 """Light frusta fitted to what matters (lights/frustum.py, lights/volumes.py): the receivers the
 camera sees and the casters between them and the light, never the bounding box's corners."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
@@ -146,3 +148,36 @@ def test_a_directional_light_fits_its_box_to_what_is_seen():
     assert ((uv > -1e-6) & (uv < 1 + 1e-6)).all()
     seen_depth = fr.depth(np.r_[corners, cube.corners])
     assert seen_depth.min() >= 0.0 and seen_depth.max() <= 1.0
+
+
+def test_a_small_orbit_keeps_the_maps_texels():
+    """The fit is quantised (lights/frustum.py, _stable_window): along an orbit of one degree a
+    frame the window keeps its size and depth range, or changes them by whole steps; its corner
+    moves by whole 64ths of its size (whole texels of any map size); and most frames keep the
+    frustum as it was, so that the light's maps are reused."""
+    from lesson_app.accuracy.temporal import orbit
+    from lesson_app.lights.volumes import scene_boxes
+    from lesson_app.scene.format import load_scene
+
+    scene = load_scene("default")
+    boxes = scene_boxes(scene)
+    light = scene.lights[0]
+    fits = []
+    for k in range(12):
+        cam = replace(scene, camera=orbit(scene.camera, float(k))).camera
+        view = matrix44.create_look_at(cam.position, cam.target, cam.up)
+        proj = matrix44.create_perspective_projection(cam.fov, 16 / 9, 0.1, 40.0)
+        fits.append(frustum.fit(light, boxes, view @ proj))
+    same = 0
+    for a, b in zip(fits, fits[1:]):
+        size = 2 * np.array(a.half_extent)
+        steps = np.log2(2 * np.array(b.half_extent) / size) * frustum.SIZE_STEPS
+        assert np.allclose(steps, np.round(steps), atol=1e-6), steps
+        if np.allclose(steps, 0):
+            moved = (np.array(b.centre) - np.array(a.centre)) / (size / frustum.CORNER_STEPS)
+            assert np.allclose(moved, np.round(moved), atol=1e-6), moved
+        for x, y in ((a.near, b.near), (a.far, b.far)):
+            r = np.log2(y / x) * frustum.RANGE_STEPS
+            assert abs(r - round(r)) < 1e-6
+        same += bool(np.allclose(a.view, b.view) and np.allclose(a.proj, b.proj))
+    assert same >= 4, same

@@ -130,7 +130,10 @@ intensity = 20.0
 """
 
 
-@pytest.mark.parametrize("step, rmse, umbra_mean", [("shadow_map", 0.03, 0.05), ("csm", 0.07, 0.05),
+# Step 1's V is binary against a binary truth: its RMSE is the square root of the share of pixels
+# on the wrong side of the edge, 0.045 for 0.2 % of them (9 of the frame's 4605), which a texel's
+# aliasing along the edge gives as the map's grid falls (3 to 7 pixels over the fits tried).
+@pytest.mark.parametrize("step, rmse, umbra_mean", [("shadow_map", 0.045, 0.05), ("csm", 0.07, 0.05),
                                                    ("filter_size", None, 0.2)])
 def test_blocker_through_the_lights_plane(gpu, tmp_path, step, rmse, umbra_mean):
     """A box whose upper half is behind the light, beside it: what the map holds of it reaches

@@ -112,7 +112,8 @@ def run(args) -> dict:
         print(report.summary_line(case), flush=True)
 
     # Shadows that swim (accuracy/temporal.py): on the scenes whose frusta a camera move refits,
-    # each step's change of V between frusta fitted before and after an orbit; the truth's is 0.
+    # each step's change of V between frusta fitted before and after an orbit (the truth's is
+    # 0), and under a still camera the step's change against the truth's as the blocker moves.
     swimming = []
     if not args.scenes:
         for name in temporal.SCENES:
@@ -120,7 +121,8 @@ def run(args) -> dict:
             for step_id in step_ids:
                 job = measure.make_job(scene, step_id, config)
                 entry = {"scene": name, "step": step_id, "step_number": job.step.number,
-                         **{m: temporal.swim(job, gpu, d) for m, d in temporal.MOTIONS.items()}}
+                         **{m: temporal.measure(kind, amount, job, gpu, truths, name)
+                            for m, (kind, amount) in temporal.MOTIONS.items()}}
                 swimming.append(entry)
                 print(report.swim_line(entry), flush=True)
 

@@ -49,14 +49,18 @@ def swim_line(entry: dict) -> str:
 def swim_markdown(swimming: list[dict]) -> list[str]:
     """The temporal table: each step's share of pixels whose V changes by more than 0.1 when the
     frusta are refitted after an orbit (accuracy/temporal.py); the truth's is 0."""
-    from lesson_app.accuracy.temporal import MOTIONS, SWIM_V
+    from lesson_app.accuracy.temporal import BLOCKER_DT, FRAMES, MOTIONS, SWIM_V
 
     if not swimming:
         return []
     lines = ["## Shadows that swim", "",
              f"A camera orbit refits the light frusta to the new view: the share of the lit surface "
              f"pixels whose V then changes by more than {SWIM_V:g} (the same frame drawn with the "
-             "frusta fitted before and after the move; the truth's share is 0), and the mean change.", "",
+             "frusta fitted before and after each move; the truth's share is 0), and the mean change, "
+             f"over {FRAMES} frames of the orbit. A blocker moving (the scene's animation at "
+             f"{1 / BLOCKER_DT:.0f} frames a second, the camera still): the share of the lit pixels "
+             f"whose change of V from the frame before differs from the truth's by more than "
+             f"{SWIM_V:g}, and the mean difference, over {FRAMES} frames.", "",
              "| scene | step | " + " | ".join(f"{m}: share | mean change" for m in MOTIONS) + " |",
              "|---|---|" + "---:|---:|" * len(MOTIONS)]
     for e in swimming:

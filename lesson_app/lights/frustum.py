@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 from pyrr import matrix44
 
@@ -86,6 +88,41 @@ def _square_window(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return centre - size / 2, centre + size / 2
 
 
+# A map that follows the camera is refitted at every move, and its texels land elsewhere on the
+# surfaces: filtered and binary tests alike give another V there, and the shadows swim. So the
+# window is quantised the way shadow-map engines keep their cascades still: its size rounded up
+# to a step of 2^(1/8) (a texel up to 9 % wider), its corner snapped to a 64th of that size (a
+# whole number of texels for every map size, a power of two from 64), its depth range rounded
+# out to steps of 2^(1/32). A small move of the camera then changes none of them and keeps every
+# texel where it was, and a move across a step changes all of them at once.
+SIZE_STEPS = 8  # per octave of the window's size
+CORNER_STEPS = 64  # per window size: the smallest map's texel, 64 to a side
+RANGE_STEPS = 32  # per octave of the near and far planes
+
+
+def _stable_window(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A square window [lo, hi] widened to the next size step, cornered on its size's grid, still
+    covering the given one."""
+    need = float((hi - lo).max())
+    size = 2.0 ** (math.ceil(math.log2(need) * SIZE_STEPS) / SIZE_STEPS)
+    grid = size / CORNER_STEPS
+    if size - need < grid:  # room for the corner's snap (at most one grid step)
+        size = 2.0 ** ((math.ceil(math.log2(need) * SIZE_STEPS) + 1) / SIZE_STEPS)
+        grid = size / CORNER_STEPS
+    centre = (lo + hi) / 2
+    corner = np.floor((centre - size / 2) / grid + 0.5) * grid
+    corner = np.minimum(corner, np.floor(lo / grid) * grid)
+    corner = np.maximum(corner, np.ceil(hi / grid) * grid - size)
+    return corner, corner + size
+
+
+def _stable_range(near: float, far: float) -> tuple[float, float]:
+    """The depth range rounded outwards to steps of 2^(1/RANGE_STEPS)."""
+    near = 2.0 ** (math.floor(math.log2(near) * RANGE_STEPS) / RANGE_STEPS)
+    far = 2.0 ** (math.ceil(math.log2(far) * RANGE_STEPS) / RANGE_STEPS)
+    return near, far
+
+
 def _view_plane(view: np.ndarray, plane_view) -> np.ndarray:
     """A plane given in the light's view space (n . p + d >= 0), in world space: row vectors
     map p_view = p_world @ view, so the world plane is view @ plane."""
@@ -127,12 +164,12 @@ def fit_directional(direction: np.ndarray, boxes: list[Box], camera=None) -> Lig
     eye = centre - axis * (radius * 2 + 1.0)  # behind everything: depths are all positive
     view = matrix44.create_look_at(eye, centre, _up_for(axis))
     recv, casters = _relevant(boxes, view, [], camera)
-    lo, hi = _square_window(recv[:, :2].min(0), recv[:, :2].max(0))
+    lo, hi = _stable_window(*_square_window(recv[:, :2].min(0), recv[:, :2].max(0)))
     far_z = (-recv[:, 2]).max()
     prism = [(1, 0, 0, -lo[0]), (-1, 0, 0, hi[0]), (0, 1, 0, -lo[1]), (0, -1, 0, hi[1]),
              (0, 0, 1, far_z)]  # x >= lo, x <= hi, y likewise, -z <= far_z
     depths = np.concatenate([-recv[:, 2], _caster_depths(casters, view, prism)])
-    near, far = _pad_range(depths.min(), far_z, 1e-3)
+    near, far = _stable_range(*_pad_range(depths.min(), far_z, 1e-3))
     proj = matrix44.create_orthogonal_projection(lo[0], hi[0], lo[1], hi[1], near, far)
     half = (hi - lo) / 2
     return LightFrustum(view, proj, near, far, True, eye, axis, (half[0], half[1]),
@@ -153,7 +190,7 @@ def fit_perspective(position: np.ndarray, axis: np.ndarray, boxes: list[Box], ca
     eps = max(1e-3 * scale, 1e-3)  # the light's own plane: nothing behind it is lit
     recv, casters = _relevant(boxes, view, [(0, 0, -1, -eps)], camera)
     slopes = np.clip(recv[:, :2] / -recv[:, 2:3], -max_slope, max_slope)
-    lo, hi = _square_window(slopes.min(0), slopes.max(0))
+    lo, hi = _stable_window(*_square_window(slopes.min(0), slopes.max(0)))
     lo, hi = np.maximum(lo, -max_slope), np.minimum(hi, max_slope)
     # The pyramid over the window: x >= lo (-z), x <= hi (-z), y likewise, -z >= eps. The depth
     # range is that of the receivers inside it (not of those the window leaves out, beside a
@@ -164,6 +201,7 @@ def fit_perspective(position: np.ndarray, axis: np.ndarray, boxes: list[Box], ca
     far_z = z.max()
     depths = np.concatenate([z, _caster_depths(casters, view, pyramid + [(0, 0, 1, far_z)])])
     near, far = _pad_range(depths.min(), far_z, eps)
+    near, far = _stable_range(max(near, eps), far)
     proj = matrix44.create_perspective_projection_from_bounds(lo[0] * near, hi[0] * near,
                                                               lo[1] * near, hi[1] * near, near, far)
     half = (hi - lo) / 2 * near
