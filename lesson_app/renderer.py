@@ -16,6 +16,7 @@ from lesson_app.knobs import KnobValues
 from lesson_app.graph import FrameGraph, casters_in_frustum
 from lesson_app.lights import budget, frustum
 from lesson_app.lights.environment import DEFAULT_ENVIRONMENT, EnvironmentCache, area_lights
+from lesson_app.lights import split_store
 from lesson_app.lights.split import SPLITS
 from lesson_app.lights.volumes import bounds_of, scene_boxes
 from lesson_app.passes.base import Frame, Pass
@@ -300,7 +301,7 @@ class Renderer:
         frame.ran.append((Pass("split", "split", ("environment",), ("area_lights",)),
                           "cached" if cached else "ran",
                           f"{len(split.lights)} lights from {env.name}, t = {split.threshold}"
-                          + (" (cached)" if cached else "")))
+                          + {True: " (cached)", "disk": f" (read from the disk cache, {split_store.folder()})"}.get(cached, "")))
         frame.environment = (env_light, env, split)
         return self.brightest_lights([self.effective_light(l) for l in area_lights(env_light, split, env)])
 

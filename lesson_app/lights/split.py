@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lesson_app.errors import LessonError, near_miss
+from lesson_app.lights import split_store
 from lesson_app.lights.envmap import LUMINANCE, EnvMap
 
 SPLITTERS = ("greedy", "median_cut")
@@ -81,7 +82,8 @@ def check_threshold(t, label: str = "threshold") -> float:
 
 class SplitCache:
     """Splits kept per (map, threshold, splitter), the most recent 32: a split is the
-    pre-computation, done once while the map and its knobs stay, however many frames use it.
+    pre-computation, done once while the map and its knobs stay, however many frames use it;
+    and on disk between commands (lights/split_store.py), by the map's content and the settings.
     `computed` counts the splits actually made (what the pass graph reports as ran or cached)."""
 
     SIZE = 32
@@ -90,8 +92,9 @@ class SplitCache:
         self._splits: OrderedDict = OrderedDict()
         self.computed = 0
 
-    def get(self, env: EnvMap, threshold: float, splitter: str = "greedy") -> tuple[Split, bool]:
-        """(the split, whether it came from the cache). The split is shared: not to be changed."""
+    def get(self, env: EnvMap, threshold: float, splitter: str = "greedy") -> tuple[Split, bool | str]:
+        """(the split, True if it came from this process's cache, "disk" if from the disk's,
+        False if computed now). The split is shared: not to be changed."""
         t = check_threshold(threshold)
         if splitter not in SPLITTERS:
             raise LessonError(f"unknown splitter '{splitter}'{near_miss(splitter, SPLITTERS)}: "
@@ -100,6 +103,11 @@ class SplitCache:
         if key in self._splits:
             self._splits.move_to_end(key)
             return self._splits[key], True
+        stored = split_store.key(env.key()[2], env.size, t, splitter)
+        kept = split_store.load(stored, AreaLight, Split)
+        if kept is not None:
+            self._remember(key, kept)
+            return kept, "disk"
         faces = [_Face(env, f) for f in range(6)]
         if splitter == "greedy":
             rects = [(f.index, r) for f in faces for r in _greedy(f, t)]
@@ -112,10 +120,14 @@ class SplitCache:
             light = faces[face].light(rect)
             (lights if faces[face].has_energy(rect) else dark).append(light)
         result = Split(env.size, t, splitter, env.energy(), lights, dark)
-        self._splits[key] = result
+        self._remember(key, result)
+        split_store.save(stored, result)
+        return result, False
+
+    def _remember(self, key, split: Split) -> None:
+        self._splits[key] = split
         while len(self._splits) > self.SIZE:
             self._splits.popitem(last=False)
-        return result, False
 
 
 SPLITS = SplitCache()  # the process's splits, shared by every renderer and command
