@@ -94,6 +94,12 @@ def texel_solid_angles(n: int) -> np.ndarray:
     return _geometry(int(n))[1]
 
 
+# FACE_MATRIX's transpose as gathers: q_i = sign * d[axis], (face, i) -> which component of d
+# and its sign; exact, and many times faster over millions of directions than the matrices.
+_AXIS = np.argmax(np.abs(FACE_MATRIX), axis=1)  # (6, 3): for output i, the j with M[j, i] != 0
+_SIGN = np.take_along_axis(FACE_MATRIX, _AXIS[:, None, :], axis=1)[:, 0, :]  # (6, 3)
+
+
 def direction_to_texel(d: np.ndarray, n: int):
     """(face, row, col) integer arrays of the texels that directions d (..., 3) fall in."""
     d = np.asarray(d, dtype=np.float64)
@@ -101,18 +107,23 @@ def direction_to_texel(d: np.ndarray, n: int):
     major = np.argmax(a, axis=-1)  # 0 x, 1 y, 2 z (ties: the first)
     positive = np.take_along_axis(d, major[..., None], -1)[..., 0] > 0
     face = 2 * major + np.where(positive, 0, 1)
-    q = np.einsum("...ji,...j->...i", FACE_MATRIX[face], d)  # the transpose: (s m, t m, m)
-    s, t = q[..., 0] / q[..., 2], q[..., 1] / q[..., 2]
+    # (s m, t m, m) = FACE_MATRIX[face]^T d, m = |d[major]|
+    m = np.take_along_axis(a, major[..., None], -1)[..., 0]
+    sm = _SIGN[face, 0] * np.take_along_axis(d, _AXIS[face, 0][..., None], -1)[..., 0]
+    tm = _SIGN[face, 1] * np.take_along_axis(d, _AXIS[face, 1][..., None], -1)[..., 0]
+    s, t = sm / m, tm / m
     col = np.clip(np.floor((s + 1.0) * 0.5 * n), 0, n - 1).astype(np.int64)
     row = np.clip(np.floor((t + 1.0) * 0.5 * n), 0, n - 1).astype(np.int64)
     return face, row, col
 
 
 def latlong_directions(theta, phi) -> np.ndarray:
-    """Directions of polar angle theta (from +Y) and azimuth phi (from +X towards +Z)."""
-    theta, phi = np.broadcast_arrays(np.asarray(theta, np.float64), np.asarray(phi, np.float64))
-    st = np.sin(theta)
-    return np.stack([st * np.cos(phi), np.cos(theta), st * np.sin(phi)], -1)
+    """Directions of polar angle theta (from +Y) and azimuth phi (from +X towards +Z). The sines
+    and cosines are taken before broadcasting: a row's theta and a column's phi once each."""
+    theta, phi = np.asarray(theta, np.float64), np.asarray(phi, np.float64)
+    st, ct, cp, sp = np.sin(theta), np.cos(theta), np.cos(phi), np.sin(phi)
+    x = st * cp
+    return np.stack([x, np.broadcast_to(ct, x.shape), st * sp], -1)
 
 
 def latlong_solid_angles(h: int, w: int) -> np.ndarray:
