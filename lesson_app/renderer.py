@@ -14,9 +14,8 @@ from lesson_app.gpu.geometry import Geometry
 from lesson_app.gpu.textures import TexturePool
 from lesson_app.knobs import KnobValues
 from lesson_app.graph import FrameGraph, casters_in_frustum
-from lesson_app.lights import budget, frustum
+from lesson_app.lights import budget, frustum, split_store
 from lesson_app.lights.environment import DEFAULT_ENVIRONMENT, EnvironmentCache, area_lights
-from lesson_app.lights import split_store
 from lesson_app.lights.split import SPLITS
 from lesson_app.lights.volumes import bounds_of, scene_boxes
 from lesson_app.passes.base import Frame, Pass
@@ -301,7 +300,8 @@ class Renderer:
         frame.ran.append((Pass("split", "split", ("environment",), ("area_lights",)),
                           "cached" if cached else "ran",
                           f"{len(split.lights)} lights from {env.name}, t = {split.threshold}"
-                          + {True: " (cached)", "disk": f" (read from the disk cache, {split_store.folder()})"}.get(cached, "")))
+                          + (" (cached)" if cached is True else
+                             f" (read from the disk cache, {split_store.folder()})" if cached == "disk" else "")))
         frame.environment = (env_light, env, split)
         return self.brightest_lights([self.effective_light(l) for l in area_lights(env_light, split, env)])
 

@@ -140,9 +140,9 @@ float fall_budget(Surface s, float z_avg) {
 // than half a step across a texel.
 #include "common/contact_test.glsl"
 
-float contact_visibility(Surface s, float d) {
+float contact_visibility(Surface s, ShadowCoord c, float d) {
     float own = light_depth(s.position), step = 1.0 / float(u_M);
-    return contact_visibility(s, g_uv, g_slope, own - d + step, 0.5 * step);
+    return contact_visibility(s, c, g_slope, own - d + step, 0.5 * step);
 }
 
 #include "common/blocker_search.glsl"
@@ -166,7 +166,7 @@ float visibility(Surface s) {
     // lit over the whole search region; a contact's exact test is as sharp as its texels.
     float texel = texel_world(s.position);
     if (b.share < BLOCKERS_MIN) {
-        float v_contact = (u_contact_texels > 0) ? contact_visibility(s, b.d) : 1.0;
+        float v_contact = (u_contact_texels > 0) ? contact_visibility(s, c, b.d) : 1.0;
         float contact_width = (v_contact < 1.0) ? float(2 * u_contact_texels + 1) * texel : 1e30;
         g_debug = vec4(b.d, b.share, search.x, 0.0);
         g_filter_width = min(2.0 * min(search.x, search.y) * texel, contact_width);
@@ -185,7 +185,7 @@ float visibility(Surface s) {
     // Optional contact sharpening (Annen's thesis, eq. 5.9): V^p, p = 1 + A exp(-B (d - z_avg)),
     // harder near the contact, where the blocker is close to the receiver.
     if (u_sharpen > 0.0) v = pow(v, 1.0 + u_sharpen * exp(-u_sharpen_falloff * (d - b.z_avg)));
-    float v_contact = (u_contact_texels > 0) ? contact_visibility(s, d) : 1.0;
+    float v_contact = (u_contact_texels > 0) ? contact_visibility(s, c, d) : 1.0;
     float contact_width = (v_contact < 1.0) ? float(2 * u_contact_texels + 1) * texel : 1e30;
     g_debug = vec4(b.z_avg, b.share, search.x, penumbra.x);
     g_filter_width = min((2.0 * min(penumbra.x, penumbra.y) + 1.0) * texel, contact_width);

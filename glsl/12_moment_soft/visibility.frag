@@ -72,7 +72,7 @@ float visibility(Surface s) {
     vec2 search = search_region(s, size);
     set_receiver_plane(s);
     float v_contact = (u_contact_texels > 0)
-                      ? contact_visibility(s, c.uv, plane_slope(c.uv, size), CONTACT_GAP, CONTACT_GAP / 8.0)
+                      ? contact_visibility(s, c, plane_slope(c.uv, size), CONTACT_GAP, CONTACT_GAP / 8.0)
                       : 1.0;
     BlockerSearch b = blocker_search(s, c.uv, search);
     if (b.share < BLOCKERS_MIN) {  // no blocker: lit (but for a contact), never divided by a vanishing G

@@ -6,20 +6,20 @@
 // receiver: the farther ones are the filtered test's, with their soft penumbrae.
 uniform int u_contact_texels;  // the exact test's reach; 0: the filtered test alone
 
-// (2r + 1)^2 samples about uv a texel apart, r = contact_texels, or nearer along a side where
+// (2r + 1)^2 samples about the point's position c a texel apart, r = contact_texels, or nearer along a side where
 // the receiver's plane (slope: its fall per texel) falls by more than `close_fall` across a
 // texel: at a grazing light one texel spans 29 of its widths of ground (at 2 degrees), and a
 // neighbour's would smear a blocker's edge that far.
-float contact_visibility(Surface s, vec2 uv, vec2 slope, float gap, float close_fall) {
+float contact_visibility(Surface s, ShadowCoord c, vec2 slope, float gap, float close_fall) {
     int r = u_contact_texels;
     ivec2 size = textureSize(u_shadow_map, 0), last = size - 1;
     vec2 spacing = plane_limited(vec2(1.0), slope, close_fall);
-    vec2 t = uv * vec2(size);
+    vec2 t = c.uv * vec2(size);
     // Each texel against the receiver's plane there (step 11's test), less one texel's bias,
     // but never deeper than the point itself: a neighbour's texel behind the point (a wall the
     // ground runs into, seen at a grazing light) is no blocker of it, wherever the plane runs.
     // A texel at the cleared 1 holds no caster (the ground past the far plane).
-    float own = light_depth(s.position), bias = own - shadow_coord(s, 0.0).d;
+    float own = light_depth(s.position), bias = own - c.d;  // c: shadow_coord(s, 0.0)
     float lit = 0.0;
     for (int dy = -r; dy <= r; ++dy)
         for (int dx = -r; dx <= r; ++dx) {

@@ -8,9 +8,8 @@ exactly, and the filter-size step's similar triangles are taken along the same a
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from pyrr import matrix44
@@ -200,8 +199,7 @@ def fit_perspective(position: np.ndarray, axis: np.ndarray, boxes: list[Box], ca
     z = -_relevant(boxes, view, pyramid, camera)[0][:, 2]
     far_z = z.max()
     depths = np.concatenate([z, _caster_depths(casters, view, pyramid + [(0, 0, 1, far_z)])])
-    near, far = _pad_range(depths.min(), far_z, eps)
-    near, far = _stable_range(max(near, eps), far)
+    near, far = _stable_range(*_pad_range(depths.min(), far_z, eps))
     proj = matrix44.create_perspective_projection_from_bounds(lo[0] * near, hi[0] * near,
                                                               lo[1] * near, hi[1] * near, near, far)
     half = (hi - lo) / 2 * near

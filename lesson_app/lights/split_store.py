@@ -14,11 +14,13 @@ from __future__ import annotations
 import hashlib
 import os
 import sys
-import tempfile
 import zipfile
 from pathlib import Path
 
 import numpy as np
+
+from lesson_app.errors import LessonError
+from lesson_app.images import atomic_write
 
 FORMAT = "split-v1"
 _FIELDS = {"face": 1, "rect": 4, "texels": 1, "solid_angle": 1, "direction": 3, "radiance": 3, "energy": 3}
@@ -45,7 +47,8 @@ def key(content: str, face_size: int, threshold: float, splitter: str) -> str:
 
 
 def _arrays(prefix: str, lights: list) -> dict:
-    return {f"{prefix}_{f}": np.array([np.ravel(getattr(a, f)) for a in lights], dtype=np.float64).reshape(len(lights), w)
+    return {f"{prefix}_{f}": np.array([np.ravel(getattr(a, f)) for a in lights],
+                                      dtype=np.float64).reshape(len(lights), w)
             for f, w in _FIELDS.items()}
 
 
@@ -54,16 +57,14 @@ def save(name: str, split) -> Path | None:
     one); None where the folder cannot be written (a read-only home): the split still serves
     this command."""
     target = folder() / f"{name}.npz"
+    arrays = dict(format=np.array(FORMAT), face_size=split.face_size, threshold=split.threshold,
+                  splitter=np.array(split.splitter), total_energy=split.total_energy,
+                  **_arrays("lights", split.lights), **_arrays("dark", split.dark))
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".tmp")
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, format=np.array(FORMAT), face_size=split.face_size, threshold=split.threshold,
-                     splitter=np.array(split.splitter), total_energy=split.total_energy,
-                     **_arrays("lights", split.lights), **_arrays("dark", split.dark))
-        os.replace(tmp, target)
+        atomic_write(target, lambda tmp: np.savez(tmp, **arrays))
         return target
-    except OSError:
+    except (OSError, LessonError):
         return None
 
 
