@@ -55,7 +55,7 @@ def swim(job, gpu, degrees: float, frames: int = FRAMES) -> dict:
     from lesson_app.renderer import Renderer
 
     r = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=False)
-    changes, moved = [], 0
+    changes = []
     try:
         r.render(job.time)  # the frusta fitted to the first camera
         for k in range(1, frames + 1):
@@ -65,14 +65,10 @@ def swim(job, gpu, degrees: float, frames: int = FRAMES) -> dict:
             r.hold_frusta = False
             refit = r.render(job.time).read()
             seen = (refit["A"] > 0) & (refit["E"] > 0)
-            change = np.abs(refit["V"] - held["V"])[seen]
-            changes.append(change)
-            moved += bool((change > SWIM_V).any())
+            changes.append(np.abs(refit["V"] - held["V"])[seen])
     finally:
         r.release()
-    change = np.concatenate(changes)
-    return {"pixels": int(change.size), "share": float(np.mean(change > SWIM_V)) if change.size else 0.0,
-            "mean_change": float(change.mean()) if change.size else 0.0, "frames": frames, "moved": moved}
+    return _figures(changes)
 
 
 def flicker(job, gpu, truths, scene_name: str, dt: float = BLOCKER_DT, frames: int = FRAMES) -> dict:
@@ -83,7 +79,7 @@ def flicker(job, gpu, truths, scene_name: str, dt: float = BLOCKER_DT, frames: i
     from lesson_app.renderer import Renderer
 
     r = Renderer(gpu, job.scene, job.step, job.knobs, job.size, cache=False)
-    diffs, moved, before = [], 0, None
+    diffs, before = [], None
     try:
         for k in range(frames + 1):
             t = job.time + k * dt
@@ -91,15 +87,20 @@ def flicker(job, gpu, truths, scene_name: str, dt: float = BLOCKER_DT, frames: i
             truth = truths.get(scene_name, replace(job, time=t))[0]
             if before is not None:
                 seen = (out["A"] > 0) & (out["E"] > 0) & (truth["A"] > 0) & (truth["E"] > 0)
-                diff = np.abs((out["V"] - before[0]) - (truth["V"] - before[1]))[seen]
-                diffs.append(diff)
-                moved += bool((diff > SWIM_V).any())
+                diffs.append(np.abs((out["V"] - before[0]) - (truth["V"] - before[1]))[seen])
             before = (out["V"], truth["V"])
     finally:
         r.release()
-    diff = np.concatenate(diffs)
-    return {"pixels": int(diff.size), "share": float(np.mean(diff > SWIM_V)) if diff.size else 0.0,
-            "mean_change": float(diff.mean()) if diff.size else 0.0, "frames": frames, "moved": moved}
+    return _figures(diffs)
+
+
+def _figures(per_frame: list) -> dict:
+    """A motion's figures from each frame's changes of V (or differences from the truth's): the
+    share above SWIM_V over all the frames' pixels, the mean, and how many frames had any."""
+    change = np.concatenate(per_frame)
+    return {"pixels": int(change.size), "share": float(np.mean(change > SWIM_V)) if change.size else 0.0,
+            "mean_change": float(change.mean()) if change.size else 0.0, "frames": len(per_frame),
+            "moved": sum(bool((c > SWIM_V).any()) for c in per_frame)}
 
 
 def measure(kind: str, amount: float, job, gpu, truths, scene_name: str) -> dict:
