@@ -16,6 +16,7 @@ from lesson_app.knobs import KnobValues
 from lesson_app.graph import FrameGraph, casters_in_frustum
 from lesson_app.lights import budget, frustum, split_store
 from lesson_app.lights.environment import DEFAULT_ENVIRONMENT, EnvironmentCache, area_lights
+from lesson_app.lights.light_groups import LightGroups, group
 from lesson_app.lights.split import SPLITS
 from lesson_app.lights.volumes import bounds_of, scene_boxes
 from lesson_app.passes.base import Frame, Pass
@@ -54,6 +55,7 @@ class Renderer:
         self._using: set | None = None  # while a pass runs: the uniforms of its programs
         self._dummy = None
         self.env_cache = EnvironmentCache()
+        self._groups = None  # (split, knob values, its LightGroups): grouped once per split
         self.graph = FrameGraph(cache)
         self.scene = scene
         self.size = tuple(size)
@@ -297,13 +299,27 @@ class Renderer:
             return self.brightest_lights([self.effective_light(l) for l in self.scene.direct_lights()])
         with self.gpu.timer.measure("split", frame.ms):
             env_light, env, split, cached = self.environment()
+            groups = self.light_groups(split)
         frame.ran.append((Pass("split", "split", ("environment",), ("area_lights",)),
                           "cached" if cached else "ran",
                           f"{len(split.lights)} lights from {env.name}, t = {split.threshold}"
                           + (" (cached)" if cached is True else
-                             f" (read from the disk cache, {split_store.folder()})" if cached == "disk" else "")))
+                             f" (read from the disk cache, {split_store.folder()})" if cached == "disk" else "")
+                          + (f": {groups.describe()}" if groups.merged else "")))
         frame.environment = (env_light, env, split)
-        return self.brightest_lights([self.effective_light(l) for l in area_lights(env_light, split, env)])
+        frame.light_groups = groups
+        return self.brightest_lights([self.effective_light(l) for l in area_lights(env_light, groups.lights)])
+
+    def light_groups(self, split) -> LightGroups:
+        """The split's lights sized by energy where the step has the `rest_share` knob
+        (lights/light_groups.py), else every light of the split on its own."""
+        v = self.knobs.values
+        key = (float(v.get("rest_share", 0.0)), int(v.get("max_lights", len(split.lights))),
+               float(v.get("merge_error", 0.0)))
+        kept = self._groups
+        if kept is None or kept[0] is not split or kept[1] != key:  # once per split and knobs
+            kept = self._groups = (split, key, group(split, *key))
+        return kept[2]
 
     @property
     def lights_offered(self) -> int:

@@ -37,7 +37,7 @@ def quick(tmp_path_factory):
 def test_every_file_is_written_and_parses(quick):
     out, result = quick
     assert sorted(p.name for p in out.iterdir()) == [
-        "crops", "pareto.png", "report.md", "results.csv", "results.json", "scaling.png",
+        "crops", "maps.json", "maps.md", "pareto.png", "report.md", "results.csv", "results.json", "scaling.png",
         "soft.json", "soft.md", "soft.png", "successors.json", "successors.md", "successors.png"]
     with open(out / "results.csv", newline="", encoding="utf-8") as f:
         reader = csv.DictReader(f)
@@ -61,6 +61,25 @@ def test_every_file_is_written_and_parses(quick):
     for name in ("pareto.png", "scaling.png"):
         img = np.asarray(Image.open(out / name).convert("L"), dtype=np.float64)
         assert img.shape[0] > 200 and img.shape[1] > 400 and img.std() > 10
+
+
+def test_the_maps_group_measures_the_real_maps_beside_studio(quick):
+    """Step 6 on the built-in studio and the shipped HDRIs in one run: the real maps' splits
+    sized (lights/light_groups.py), the energy kept, the frame timed against studio's."""
+    out, _ = quick
+    doc = json.loads((out / "maps.json").read_text(encoding="utf-8"))
+    rows = {r["map"]: r for r in doc["rows"]}
+    assert list(rows) == ["built-in studio", "studio.exr", "sunset.exr"]
+    assert rows["built-in studio"]["to_builtin"] == 1.0 and rows["built-in studio"]["merged"] == 0
+    max_lights = int(get_step("env_shadows").knob_values()["max_lights"])
+    for name in ("studio.exr", "sunset.exr"):
+        r = rows[name]
+        assert r["split_lights"] > 4 * max_lights and r["own"] <= max_lights and r["merged"] > 0
+        assert r["lights_shaded"] == r["own"] + r["merged"] < r["split_lights"] / 4
+        assert r["energy_error"] <= 1e-9 and r["own_share"] + r["merged_share"] == pytest.approx(1.0)
+        assert r["frame_ms"] > 0 and r["to_builtin"] == pytest.approx(r["frame_ms"] / rows["built-in studio"]["frame_ms"])
+        assert 0 <= r["spot"]["shadow_rmse"] <= 1
+    assert "| studio.exr |" in (out / "maps.md").read_text(encoding="utf-8")
 
 
 def test_json_says_what_machine_made_it(quick):
@@ -388,11 +407,16 @@ def test_light_budget_gives_brighter_lights_bigger_maps_and_more_terms():
     assert ms == sorted(ms, reverse=True) and ms[0] == 8 and ms[1] == 4 and min(ms) >= budget.MIN_M
     assert all(plan[n].M % 2 == 0 and plan[n].blocker_M <= plan[n].M for n in "abcd")
     assert sum(b.share for b in plan.values()) == pytest.approx(1.0)
-    # Hard where share x tan(5 deg) < 1e-3: 0.5 / 85.5 (5.1e-4), not 1 / 85.5 (1.02e-3).
-    assert [plan[n].hard for n in "abcde"] == [False] * 4 + [True]
-    # As dim but wide: soft (hard, its wide penumbra would be a sharp edge).
-    wide_dim = budget.plan([_cap("a", 99.0, 10.0), _cap("s", 1.0, 40.0)], 256, 8, 8)[1]
-    assert not wide_dim.hard and budget.plan([_cap("a", 99.0, 10.0), _cap("s", 1.0, 4.0)], 256, 8, 8)[1].hard
+    # Hard: the dimmest, together at most 5 % of the light (e, d: 0.6 % + 1.2 %; with c 6.4 %).
+    assert [plan[n].hard for n in "abcde"] == [False] * 3 + [True] * 2
+    # Hard where share x tan(half angle) < 1e-3, whatever the others: 6 / 106 of the light
+    # (beyond 5 % with the dimmer one) at 1 degree (tan 0.5 deg: 4.9e-4), not at 10 degrees.
+    for angle, hard in ((1.0, True), (10.0, False)):
+        three = budget.plan([_cap("a", 99.0, 10.0), _cap("s", 6.0, angle), _cap("t", 1.0, 10.0)], 256, 8, 8)
+        assert three[1].hard is hard and three[2].hard
+    # As dim but wide, beyond 5 %: soft (hard, its wide penumbra would be a sharp edge).
+    wide_dim = budget.plan([_cap("a", 90.0, 10.0), _cap("s", 10.0, 40.0)], 256, 8, 8)[1]
+    assert not wide_dim.hard
     # The knobs are the most any light gets, whatever the light.
     assert all(b.shadow_map_size <= 256 and b.M <= 8 for b in plan.values())
     # A wider light of the same share: a smaller map (its penumbrae span more texels).

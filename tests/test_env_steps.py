@@ -140,7 +140,8 @@ def test_memory_does_not_grow_with_the_light_count(gpu):
         for count in (8, 64):
             t = _threshold_for(env, count)
             job = headless.Job.make("env_shadows", "default", (64, 48), 0.7,
-                                    [*SMALL, f"threshold={t:.6f}", f"light_budget={budget}"], env="sky")
+                                    [*SMALL, f"threshold={t:.6f}", f"light_budget={budget}", "rest_share=0"],
+                                    env="sky")  # every light of the split on its own
             r = headless.render(job)
             counts.append(len(r.frame.lights))
             # The budget's hard lights are drawn as a batch, their maps in one atlas: memory in

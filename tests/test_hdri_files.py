@@ -36,13 +36,17 @@ def test_the_default_split_keeps_the_map_s_energy(path):
 @pytest.mark.parametrize("path", MAPS, ids=lambda p: p.stem)
 def test_step6_on_a_real_map_is_close_to_its_truth(gpu, path):
     """Shadow RMSE of V against the map's own ray-cast truth, where the shadow is (the accuracy
-    tool's figure): 0.047 and 0.046 at 192 x 144 (docs/environment.md)."""
+    tool's figure), at most 0.05 with the split sized (lights/light_groups.py) as by default:
+    0.046 and 0.045 at 192 x 144 (docs/environment.md); far fewer lights shaded than split."""
     from lesson_app.accuracy import metrics
     from lesson_app.reference.truth import reference
 
     job = headless.Job.make("env_shadows", "teapot", (96, 72), 0.0, [], env=str(path))
-    v = headless.render(job).outputs["V"]
+    result = headless.render(job)
+    v = result.outputs["V"]
     truth = reference(job, gpu, samples=128)
     f = metrics.case_metrics(v, truth["V"], truth["A"], truth["E"])
-    assert f["shadow_pixels"] > 200 and f["shadow_rmse"] <= 0.06, f
+    assert f["shadow_pixels"] > 200 and f["shadow_rmse"] <= 0.05, f
+    split = result.frame.environment[2]
+    assert len(result.frame.lights) < len(split.lights) / 4 and result.frame.light_groups.merged
     assert np.isfinite(v).all()

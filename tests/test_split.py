@@ -141,7 +141,7 @@ def test_median_cut_matches_the_greedy_light_count_and_cuts_at_the_energy_median
     for t in (0.01, 0.05, 0.2):
         assert len(split_env(env, t, "median_cut").lights) == len(split_env(env, t).lights)
     # On the white map, 8 lights a face: 3 halvings of each face, into regions of equal energy
-    faces = [split_module._Face(builtin("white"), f) for f in range(6)]
+    faces = split_module.split_faces(builtin("white"))
     rects = split_module._median_cut(faces, 48)
     energy = [faces[f].lum[y0:y1, x0:x1].sum() for f, (x0, y0, x1, y1) in rects]
     assert len(rects) == 48 and max(energy) / min(energy) < 1.1
@@ -266,3 +266,28 @@ def test_split_env_bad_files(capsys, tmp_path):
                  "--json", str(tmp_path / "ok.json")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 0 and len(err) == 1 and "warning" in err[0] and Path(tmp_path / "ok.json").exists()
+
+
+def test_a_large_map_is_split_on_faces_summed_in_blocks():
+    """Faces over SPLIT_FACE texels are summed 2 x 2 (energies and solid angles add exactly):
+    the lights keep the map's energy, their rectangles, scaled to the map's faces, cover every
+    texel once, and the borders drawn over the map's own faces follow them."""
+    from lesson_app.lights.environment import split_borders
+
+    n = 2 * split_module.SPLIT_FACE
+    rng = np.random.default_rng(2)
+    faces = (0.1 + rng.random((6, n, n, 3)) ** 16 * 20).astype(np.float32)
+    env = EnvMap(faces, "large")
+    split = split_module.SplitCache().get(env, 0.02)[0]
+    assert split.face_size == split_module.SPLIT_FACE
+    kept = np.sum([a.energy for a in split.lights + split.dark], axis=0)
+    assert np.abs(kept - env.energy()).max() <= 1e-9 * env.energy().max()
+    count = np.zeros((6, n, n), int)
+    for a in split.lights + split.dark:
+        x0, y0, x1, y1 = split.rect_on(a, n)
+        count[a.face, y0:y1, x0:x1] += 1
+    assert (count == 1).all()
+    borders = split_borders(split, n)
+    first = split.lights[0]
+    x0, y0, x1, y1 = split.rect_on(first, n)
+    assert borders[first.face, y0, x0] == 1 and borders.shape == (6, n, n)

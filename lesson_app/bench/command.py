@@ -13,6 +13,7 @@ HELP = "accuracy against time: every method's ms and error against the ray-trace
 SUCCESSOR_GROUPS = {
     "successors": "lesson_app.bench.successors",  # CSM, VSM, ESM, EVSM, MSM for one point light
     "soft": "lesson_app.bench.soft",  # step 4, PCSS, moment soft shadows for an area light
+    "maps": "lesson_app.bench.maps",  # step 6 on the built-in studio and on real HDRIs
 }
 
 

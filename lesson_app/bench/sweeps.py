@@ -271,7 +271,10 @@ def build(config: Config, env) -> Plan:
               ENVIRONMENT, env_truth.key, "defaults", light_count(env, t_default), batch=ENVIRONMENT))
     for t, n in sorted(thresholds.items()):
         for splitter in axis("env_shadows", "splitter", 0):
-            knobs = _knobs("env_shadows", shadow_map_size=env_map, threshold=t, splitter=splitter)
+            # Every light of the split on its own (rest_share 0): the sweep is of the split's
+            # light count, which the sizing of a large split (lights/light_groups.py) would cut.
+            knobs = _knobs("env_shadows", shadow_map_size=env_map, threshold=t, splitter=splitter,
+                           rest_share=0.0)
             method = f"env_shadows-{splitter}"
             if n > config.max_lights:
                 plan.skipped.append((method, dict(knobs), f"{n} lights, over the budget of "

@@ -152,7 +152,7 @@ def _shown_alone(outputs, surface) -> np.ndarray:
 def _map(ax, env, split, top) -> None:
     n = env.size
     style.picture(ax, shown(env, env.faces), f"the map, its {len(split.lights)} lights outlined")
-    rects = [rect_in_cross(a.face, a.rect, n) for a in split.lights]
+    rects = [rect_in_cross(a.face, split.rect_on(a, n), n) for a in split.lights]
     outline(ax, rects, edgecolor=style.ORANGE, lw=0.8)
     outline(ax, [rects[i] for i in top], edgecolor=style.VERMILLION, lw=2.0)
     for rank, i in enumerate(top, start=1):  # a sliver's number may lie on its neighbour

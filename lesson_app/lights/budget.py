@@ -17,7 +17,10 @@ shadowed hard, by the exact test along its centre (one texel read a pixel, no ba
 what a hard shadow gets wrong is the penumbra, as wide as tan(a) times the blocker's distance,
 and it reaches the picture weighted by the share (a light of 1 % and 10 degrees, or 0.2 % and
 50 degrees). A wide light stays soft even when dim: many wide lights shadowed hard would lay
-as many faint sharp shadows where one broad soft one belongs (a uniform sky split in pieces)."""
+as many faint sharp shadows where one broad soft one belongs (a uniform sky split in pieces).
+But the dimmest lights, together at most HARD_SHARE of the frame's light, are shadowed hard
+whatever their size: what their hard shadows get wrong is bounded by their share, together
+(the dim, scattered lights a real map's split merges, lights/light_groups.py)."""
 
 from __future__ import annotations
 
@@ -28,6 +31,9 @@ import numpy as np
 
 MIN_MAP, MIN_M = 64, 2
 HARD_ERROR = 1e-3  # share x tan(half angle) under this: a hard shadow
+# The dimmest lights, together under this share of the frame's light, are shadowed hard however
+# wide they are: what their hard shadows get wrong is at most their share, together.
+HARD_SHARE = 0.05
 # Each factor of 4 less irradiance than the brightest light halves the map's side, at most
 # this many times.
 MAX_HALVINGS = 3
@@ -67,8 +73,12 @@ def plan(lights: list, shadow_map_size: int, M: int, blocker_M: int) -> list[Lig
     """Each light's settings; the knob values are the most any light gets."""
     energy = np.array([max(float(np.dot(l.radiance, _LUMINANCE)), 0.0) for l in lights])
     total, brightest = float(energy.sum()), float(energy.max(initial=0.0))
+    dimmest = np.argsort(energy, kind="stable")
+    below = np.zeros(len(lights), bool)
+    if total > 0:
+        below[dimmest] = np.cumsum(energy[dimmest]) / total <= HARD_SHARE
     out = []
-    for light, e in zip(lights, energy):
+    for light, e, dim in zip(lights, energy, below):
         relative = e / brightest if brightest > 0 else 1.0
         halvings = min(int(math.floor(math.log(1.0 / relative, 4))) if relative > 0 else MAX_HALVINGS,
                        MAX_HALVINGS)
@@ -81,5 +91,5 @@ def plan(lights: list, shadow_map_size: int, M: int, blocker_M: int) -> list[Lig
         m = max(min(m, M), min(MIN_M, M))
         share = float(e / total) if total > 0 else 0.0
         out.append(LightBudget(light.name, share, float(light.angle), int(size), int(m),
-                               int(min(blocker_M, m)), hard=bool(len(lights) > 1 and share * math.tan(min(half, 1.5)) < HARD_ERROR)))
+                               int(min(blocker_M, m)), hard=bool(len(lights) > 1 and (dim or share * math.tan(min(half, 1.5)) < HARD_ERROR))))
     return out

@@ -65,33 +65,37 @@ def _centres(n: int) -> np.ndarray:
     return (np.arange(n) + 0.5) * (2.0 / n) - 1.0
 
 
-def _compute_geometry(n: int):
+def _compute_directions(n: int):
     s, t = np.meshgrid(_centres(n), _centres(n))  # s along columns, t along rows
     d = np.stack([face_directions(f, s, t) for f in range(6)])
+    d.flags.writeable = False
+    return d
+
+
+def _compute_solid_angles(n: int):
     e = np.linspace(-1.0, 1.0, n + 1)
     omega = rect_solid_angle(e[None, :-1], e[:-1, None], e[None, 1:], e[1:, None])
     omega = np.broadcast_to(omega, (6, n, n)).copy()
-    d.flags.writeable = omega.flags.writeable = False
-    return d, omega
+    omega.flags.writeable = False
+    return omega
 
 
-_cached_geometry = lru_cache(maxsize=6)(_compute_geometry)
-
-
-def _geometry(n: int):
-    # Faces up to 512^2 are kept (48 MB at most each); larger ones are made when asked for.
-    return _cached_geometry(n) if n <= 512 else _compute_geometry(n)
+_cached_directions = lru_cache(maxsize=6)(_compute_directions)
+_cached_solid_angles = lru_cache(maxsize=6)(_compute_solid_angles)
 
 
 def texel_directions(n: int) -> np.ndarray:
-    """(6, n, n, 3) float64 unit directions of the texel centres (read-only)."""
-    return _geometry(int(n))[0]
+    """(6, n, n, 3) float64 unit directions of the texel centres (read-only). Faces up to 512^2
+    are kept (38 MB at most each); larger ones are made when asked for."""
+    n = int(n)
+    return _cached_directions(n) if n <= 512 else _compute_directions(n)
 
 
 def texel_solid_angles(n: int) -> np.ndarray:
     """(6, n, n) float64 exact solid angles of the texels; they sum to 4 pi. A corner texel of a
     64^2 face subtends about a fifth of a centre texel's (read-only)."""
-    return _geometry(int(n))[1]
+    n = int(n)
+    return _cached_solid_angles(n) if n <= 512 else _compute_solid_angles(n)
 
 
 # FACE_MATRIX's transpose as gathers: q_i = sign * d[axis], (face, i) -> which component of d
@@ -201,81 +205,87 @@ PEAK = 16.0  # texels brighter than PEAK x the map's mean luminance are carried 
 def latlong_to_cube(img: np.ndarray, size: int) -> np.ndarray:
     """(H, W, 3) lat-long radiance -> (6, size, size, 3) cube radiance, by solid angle.
 
-    Every lat-long texel is cut into ss x ss sub-texels (ss >= 3: no cube texel is left without
-    one), each carrying its exact solid angle dOmega to the cube texel its centre falls in. Two
-    parts of the map travel two ways:
-    - the bright peaks (a sun: the part of a texel above PEAK x the mean) as energy, L dOmega
-      summed per cube texel and divided by the texel's solid angle: their energy is kept
-      exactly, however few texels they cover;
-    - the rest as a solid-angle-weighted mean of the sub-texels in each cube texel (sum L dOmega
-      over sum dOmega), then scaled as a whole to its exact lat-long energy. Dividing by the
-      texel's solid angle here too would be exact as well but noisy: how many sub-texels land
-      in a cube texel varies by +-40 %, and a uniform map must stay uniform.
+    Two parts of the map travel two ways:
+    - the bright peaks (a sun: the part of a texel above PEAK x the mean) as energy: each of
+      their lat-long texels cut into 8 x 8 sub-texels, each carrying its exact solid angle
+      dOmega to the cube texel its centre falls in, L dOmega summed per cube texel and divided
+      by the texel's solid angle: their energy is kept exactly, however few texels they cover;
+    - the rest as each cube texel's mean of k x k point samples over it (k at least 2, and as
+      many as the lat-long texels across a cube texel at a face's centre), then scaled as a
+      whole to its exact lat-long energy: a uniform map stays uniform, a smooth one is
+      resampled to within its gradient times a sample's spacing. The samples are gathered per
+      face, a few numpy passes over (k size)^2 directions, not a loop over texels.
     Together: the cube's energy equals sum L dOmega over the lat-long map."""
     img = np.asarray(img, dtype=np.float32)
     h, w = img.shape[:2]
     n = int(size)
     band = latlong_solid_angles(h, w)
-    lum = img.astype(np.float64) @ LUMINANCE
-    cap = PEAK * float(lum.sum(axis=1) @ band) / (4 * np.pi)
-    keep = np.where(lum > cap, cap / np.where(lum > 0, lum, 1.0), 1.0)
-    smooth = img * keep[..., None].astype(np.float32)
-    peaks = img - smooth
+    lum = img @ LUMINANCE.astype(np.float32)
+    cap = PEAK * float(lum.sum(axis=1, dtype=np.float64) @ band) / (4 * np.pi)
+    rows, cols = np.nonzero(lum > cap)
+    smooth = img.copy()  # the peaks' texels cut to the cap, the part above it carried apart
+    smooth[rows, cols] *= (cap / lum[rows, cols])[:, None]
+    peaks = img[rows, cols] - smooth[rows, cols]
 
-    ss = 3 * max(1, math.ceil(4 * n / w), math.ceil(2 * n / h))
-    energy, weight = _splat(smooth, n, ss, np.arange(h), np.arange(w))
-    rad = np.zeros_like(energy)
-    hit = weight > 0
-    rad[hit] = energy[hit] / weight[hit, None]
-    if not hit.all():  # not reached with ss as above; kept so that no texel is ever left black
-        d = texel_directions(n).reshape(-1, 3)[~hit]
-        rows = np.clip((np.arccos(np.clip(d[:, 1], -1, 1)) / np.pi * h).astype(int), 0, h - 1)
-        cols = ((np.arctan2(d[:, 2], d[:, 0]) % (2 * np.pi)) / (2 * np.pi) * w).astype(int) % w
-        rad[~hit] = smooth[rows, cols]
+    k = max(2, math.ceil(w / (4 * n)), math.ceil(h / (2 * n)))
+    rad = _gather(smooth, n, k).reshape(-1, 3).astype(np.float64)
     omega = texel_solid_angles(n).reshape(-1)
-    want = np.einsum("hwc,h->c", smooth.astype(np.float64), band)
+    want = band @ smooth.sum(axis=1, dtype=np.float64)
     got = rad.T @ omega
     rad *= np.where(got > 0, want / np.where(got > 0, got, 1.0), 1.0)
 
-    rows, cols = np.nonzero((peaks > 0).any(axis=-1))
-    if len(rows):
-        pe, _ = _splat(peaks, n, 8, rows, cols, pairs=True)
+    for at in range(0, len(rows), 65536):  # in chunks, so that memory stays small
+        pe = _splat(peaks[at:at + 65536], h, w, n, 8, rows[at:at + 65536], cols[at:at + 65536])
         rad += pe / omega[:, None]
     return rad.reshape(6, n, n, 3).astype(np.float32)
 
 
-def _splat(img, n, ss, rows, cols, pairs=False):
-    """Sum L dOmega (and dOmega) of ss x ss sub-texels of lat-long texels into cube texels:
-    ((6 n n, 3), (6 n n,)). The texels are the grid rows x cols, or with `pairs` the texels
-    (rows[i], cols[i]); done in chunks so that memory stays small."""
+def _gather(img, n, k):
+    """(6, n, n, 3): per cube texel, the mean of the lat-long texels under its k x k sample
+    points. The faces' formulas (module doc) make most of the trigonometry one-dimensional:
+    with r = |(s, t, 1)|, the side faces' up component is -t / r (one polar angle for the four)
+    and their azimuth a function of s alone (+X: -atan s, -X: pi - atan s, +Z: pi/2 - atan s,
+    -Z: -pi/2 - atan s); only +Y and -Y need an arccos and an atan2 per sample."""
     h, w = img.shape[:2]
-    energy = np.zeros((6 * n * n, 3))
-    weight = np.zeros(6 * n * n)
-    if pairs:
-        chunks = [(rows[i:i + 65536], cols[i:i + 65536]) for i in range(0, len(rows), 65536)]
-    else:
-        step = max(1, 262144 // max(1, len(cols)))
-        chunks = [(rows[i:i + step], None) for i in range(0, len(rows), step)]
-    for r, c in chunks:
-        value = img[r, c] if pairs else img[r][:, cols]
-        value = value.astype(np.float64).reshape(-1, 3)
-        for i in range(ss):
-            t0, t1 = np.pi * (r + i / ss) / h, np.pi * (r + (i + 1) / ss) / h
-            domega = (np.cos(t0) - np.cos(t1)) * (2 * np.pi / (w * ss))
-            theta = 0.5 * (t0 + t1)
-            for j in range(ss):
-                phi = 2 * np.pi * ((c if pairs else cols) + (j + 0.5) / ss) / w
-                if pairs:
-                    d, dw = latlong_directions(theta, phi), domega
-                else:
-                    d = latlong_directions(theta[:, None], phi[None, :]).reshape(-1, 3)
-                    dw = np.repeat(domega, len(cols))
-                f, rr, cc = direction_to_texel(d, n)
-                idx = ((f * n + rr) * n + cc).reshape(-1)
-                weight += np.bincount(idx, dw, 6 * n * n)
-                for k in range(3):
-                    energy[:, k] += np.bincount(idx, value[:, k] * dw, 6 * n * n)
-    return energy, weight
+    c = ((np.arange(n * k) + 0.5) * (2.0 / (n * k)) - 1.0).astype(np.float32)
+    s, t = c[None, :], c[:, None]
+    r = np.sqrt(s * s + t * t + 1.0)
+
+    def row(up):  # lat-long row (times w) of the polar angle arccos(up)
+        return np.minimum((np.arccos(np.clip(up, -1.0, 1.0)) * (h / np.pi)).astype(np.int64), h - 1) * w
+
+    def col(phi):
+        return np.floor(phi * (w / (2 * np.pi))).astype(np.int64) % w
+
+    side, atan_s = row(-t / r), np.arctan(s)
+    index = {0: side + col(-atan_s), 1: side + col(np.pi - atan_s),
+             4: side + col(np.pi / 2 - atan_s), 5: side + col(-np.pi / 2 - atan_s),
+             2: row(1.0 / r) + col(np.arctan2(t, s)),  # +Y (s, 1, t)
+             3: row(-1.0 / r) + col(np.arctan2(-t, s))}  # -Y (s, -1, -t)
+    flat = img.reshape(-1, 3)
+    out = np.zeros((6, n, n, 3), np.float32)
+    for f in range(6):
+        for a in range(k):  # the k x k samples of each texel, one strided grid at a time
+            for b in range(k):
+                out[f] += np.take(flat, index[f][a::k, b::k], axis=0)
+    return out * (1.0 / (k * k))
+
+
+def _splat(value, h, w, n, ss, rows, cols):
+    """(6 n n, 3): sum L dOmega of ss x ss sub-texels of the h x w lat-long map's texels
+    (rows[i], cols[i]) of radiance value[i] into the cube texels their centres fall in; one
+    bincount per channel over all of them."""
+    r, c = np.asarray(rows), np.asarray(cols)
+    i, j = np.meshgrid(np.arange(ss), np.arange(ss), indexing="ij")
+    t0 = np.pi * (r[:, None] + i.reshape(1, -1) / ss) / h  # (texels, ss^2)
+    t1 = t0 + np.pi / (h * ss)
+    domega = (np.cos(t0) - np.cos(t1)) * (2 * np.pi / (w * ss))
+    phi = 2 * np.pi * (c[:, None] + (j.reshape(1, -1) + 0.5) / ss) / w
+    f, rr, cc = direction_to_texel(latlong_directions(0.5 * (t0 + t1), phi), n)
+    idx = ((f * n + rr) * n + cc).reshape(-1)
+    value = np.asarray(value, np.float64)  # (texels, 3)
+    return np.stack([np.bincount(idx, (value[:, k:k + 1] * domega).reshape(-1), 6 * n * n)
+                     for k in range(3)], -1)
 
 
 def unknown_map(name: str):

@@ -67,15 +67,15 @@ def split_borders(split, size: int) -> np.ndarray:
     """(6, n, n) with 1 on the texels along each rectangle's edge, for the split overlay."""
     mask = np.zeros((6, size, size), np.float32)
     for light in split.lights:
-        x0, y0, x1, y1 = light.rect
+        x0, y0, x1, y1 = split.rect_on(light, size)
         m = mask[light.face]
         m[y0, x0:x1] = m[y1 - 1, x0:x1] = 1.0
         m[y0:y1, x0] = m[y0:y1, x1 - 1] = 1.0
     return mask
 
 
-def area_lights(env_light: EnvironmentLight, split, env) -> list[DirectionalLight]:
-    """The split's lights as distant area lights, each a uniform disc (spherical cap) of the
+def area_lights(env_light: EnvironmentLight, lights: list) -> list[DirectionalLight]:
+    """The split's lights (or their groups, lights/light_groups.py) as distant area lights, each a uniform disc (spherical cap) of the
     same solid angle Omega around its direction: angular radius sigma with
     Omega = 2 pi (1 - cos sigma). The shader integrates its cosine exactly, horizon clipping
     included (glsl/common/light_pass.glsl, cap_irradiance), so a wide light that straddles a
@@ -84,7 +84,7 @@ def area_lights(env_light: EnvironmentLight, split, env) -> list[DirectionalLigh
     1/pi folded in: under `white` a surface of albedo rho shows rho (the furnace test)."""
     out = []
     scale = env_light.intensity * np.asarray(env_light.color, dtype=np.float64)
-    for i, a in enumerate(split.lights):
+    for i, a in enumerate(lights):
         omega = min(float(a.solid_angle), 4 * math.pi)
         cos_sigma = max(1.0 - omega / (2 * math.pi), -1.0)
         sigma = math.acos(cos_sigma)

@@ -44,6 +44,7 @@ import numpy as np
 
 from lesson_app.errors import LessonError, near_miss
 from lesson_app.lights import split_store
+from lesson_app.lights.cube import texel_directions
 from lesson_app.lights.envmap import LUMINANCE, EnvMap
 
 SPLITTERS = ("greedy", "median_cut")
@@ -62,12 +63,18 @@ class AreaLight:
 
 @dataclass
 class Split:
-    face_size: int
+    face_size: int  # of the faces the split worked on (split_faces): its rectangles' texels
     threshold: float
     splitter: str
     total_energy: np.ndarray  # (3,) the map's
     lights: list  # [AreaLight]
     dark: list  # [AreaLight] of zero energy: with `lights` they cover every texel once
+
+    def rect_on(self, light: AreaLight, n: int) -> tuple:
+        """The light's rectangle in texels of a face of n texels (the map's own, when the split
+        worked on its faces summed in blocks; n a multiple of face_size)."""
+        f = n // self.face_size
+        return tuple(int(v) * f for v in light.rect)
 
 
 def check_threshold(t, label: str = "threshold") -> float:
@@ -108,7 +115,7 @@ class SplitCache:
         if kept is not None:
             self._remember(key, kept)
             return kept, "disk"
-        faces = [_Face(env, f) for f in range(6)]
+        faces = split_faces(env)
         if splitter == "greedy":
             rects = [(f.index, r) for f in faces for r in _greedy(f, t)]
         else:  # median cut at the greedy split's light count
@@ -119,7 +126,8 @@ class SplitCache:
         for face, rect in rects:
             light = faces[face].light(rect)
             (lights if faces[face].has_energy(rect) else dark).append(light)
-        result = Split(env.size, t, splitter, env.energy(), lights, dark)
+        total = np.sum([f.energy.sum(axis=(0, 1)) for f in faces], axis=0)  # = env.energy()
+        result = Split(faces[0].n, t, splitter, total, lights, dark)
         self._remember(key, result)
         split_store.save(stored, result)
         return result, False
@@ -138,33 +146,71 @@ def split_env(env: EnvMap, threshold: float, splitter: str = "greedy") -> Split:
     return SPLITS.get(env, threshold, splitter)[0]
 
 
+# The split works on faces of at most this many texels a side: a 2k map's 512^2 faces are
+# summed 2 x 2 (energies and solid angles add exactly), so its split costs what a 1k map's does;
+# the lights are as many as a 1k map's, and the picture keeps the map's own resolution.
+SPLIT_FACE = 256
+
+
+def split_faces(env: EnvMap) -> list["_Face"]:
+    """The six faces the split works on: the map's own, or, on a map of faces larger than
+    SPLIT_FACE, blocks of f x f texels summed (f the smallest whole factor of the size that
+    brings it within SPLIT_FACE; none: the map's own)."""
+    n = env.size
+    f = next((f for f in range(2, n + 1) if n % f == 0 and n // f <= SPLIT_FACE), 1) if n > SPLIT_FACE else 1
+    omega = env.solid_angles()
+    if f == 1:
+        return [_Face(i, env.faces[i].astype(np.float64), omega[i], env.directions()[i]) for i in range(6)]
+    m = n // f
+
+    def blocks(a):  # (n, n, ...) -> (m, m, ...): sums over f x f blocks, as strided slices
+        rows = sum(a[j::f] for j in range(1, f)) + a[0::f]
+        return sum(rows[:, j::f] for j in range(1, f)) + rows[:, 0::f]
+
+    directions = texel_directions(m)  # the block's centre (as a map of m^2 faces has it)
+    out = []
+    for i in range(6):
+        w = omega[i]
+        energy = blocks(env.faces[i].astype(np.float64) * w[..., None])
+        w_sum = blocks(w)
+        out.append(_Face(i, energy / w_sum[..., None], w_sum, directions[i]))
+    return out
+
+
 class _Face:
     """One face's tables: per-texel energy, and prefix sums along rows and columns, so that a
     strip's energy (and whether it holds any energy at all, counted exactly in integers) costs
-    two look-ups whatever its length."""
+    two look-ups whatever its length. `radiance` (n, n, 3) float64, `omega` its texels' solid
+    angles, `directions` their centres' directions."""
 
-    def __init__(self, env: EnvMap, index: int):
+    def __init__(self, index: int, radiance: np.ndarray, omega: np.ndarray, directions: np.ndarray):
         self.index = index
-        self.n = env.size
-        self.omega = env.solid_angles()[index]
-        self.radiance = env.faces[index].astype(np.float64)
+        self.n = radiance.shape[0]
+        self.omega = omega
+        self.radiance = radiance
         self.energy = self.radiance * self.omega[..., None]  # (n, n, 3)
         self.brightness = self.radiance @ LUMINANCE  # the seed order: radiance, as on the slide
         self.lum = self.energy @ LUMINANCE  # the growth test: energy
-        self.weighted_dir = env.directions()[index] * self.omega[..., None]
+        self.weighted_dir = directions * self.omega[..., None]
         nonzero = (self.lum > 0).astype(np.int64)
         zero_row = np.zeros((self.n, 1))
         self.row_sum = np.concatenate([zero_row, np.cumsum(self.lum, axis=1)], axis=1)  # (n, n+1)
         self.col_sum = np.concatenate([zero_row.T, np.cumsum(self.lum, axis=0)], axis=0)  # (n+1, n)
         self.row_nz = np.concatenate([zero_row.astype(np.int64), np.cumsum(nonzero, axis=1)], axis=1)
         self.col_nz = np.concatenate([zero_row.T.astype(np.int64), np.cumsum(nonzero, axis=0)], axis=0)
+        # The growth reads them one scalar at a time, tens of thousands of times a face: as
+        # Python lists (the same float64 values), a look-up costs a fraction of numpy's.
+        self._rows = (self.row_sum.tolist(), self.row_nz.tolist())
+        self._cols = (self.col_sum.T.tolist(), self.col_nz.T.tolist())  # indexed [x][y]
 
     def row_strip(self, y, x0, x1):
         """(energy, texels with energy) of row y, columns x0..x1-1."""
-        return self.row_sum[y, x1] - self.row_sum[y, x0], self.row_nz[y, x1] - self.row_nz[y, x0]
+        s, nz = self._rows[0][y], self._rows[1][y]
+        return s[x1] - s[x0], nz[x1] - nz[x0]
 
     def col_strip(self, x, y0, y1):
-        return self.col_sum[y1, x] - self.col_sum[y0, x], self.col_nz[y1, x] - self.col_nz[y0, x]
+        s, nz = self._cols[0][x], self._cols[1][x]
+        return s[y1] - s[y0], nz[y1] - nz[y0]
 
     def has_energy(self, rect) -> bool:
         x0, y0, x1, y1 = rect
@@ -180,42 +226,77 @@ class _Face:
                          omega, d / np.linalg.norm(d), energy / omega, energy)
 
 
+class _Cover:
+    """The texels the face's rectangles cover: as a boolean array (the seeds are skipped in
+    chunks by it) and as one bit set per row and per column (a strip is free when its bits
+    are 0: a shift and a mask instead of a numpy slice)."""
+
+    def __init__(self, n: int):
+        self.texels = np.zeros(n * n, dtype=bool)
+        self.rows, self.cols = [0] * n, [0] * n
+        self.n = n
+
+    def add(self, x0, y0, x1, y1) -> None:
+        self.texels.reshape(self.n, self.n)[y0:y1, x0:x1] = True
+        across, down = ((1 << (x1 - x0)) - 1) << x0, ((1 << (y1 - y0)) - 1) << y0
+        for y in range(y0, y1):
+            self.rows[y] |= across
+        for x in range(x0, x1):
+            self.cols[x] |= down
+
+    def row_free(self, y, x0, x1) -> bool:
+        return not (self.rows[y] >> x0) & ((1 << (x1 - x0)) - 1)
+
+    def col_free(self, x, y0, y1) -> bool:
+        return not (self.cols[x] >> y0) & ((1 << (y1 - y0)) - 1)
+
+
 def _greedy(face: _Face, t: float) -> list[tuple]:
     n = face.n
-    covered = np.zeros((n, n), dtype=bool)
+    cover = _Cover(n)
+    flat = cover.texels
     rects = []
-    for seed in np.argsort(-face.brightness, axis=None, kind="stable"):  # ties: row-major order
-        y, x = divmod(int(seed), n)
-        if not covered[y, x]:
-            x0, y0, x1, y1 = rect = _grow(face, covered, x, y, t)
-            covered[y0:y1, x0:x1] = True
+    order = np.argsort(-face.brightness, axis=None, kind="stable")  # ties: row-major order
+    for at in range(0, order.size, 4096):
+        # Most seeds are covered by the time they come: skip those of a chunk at once, and
+        # look again at each of the rest (a rectangle grown in this chunk may cover it).
+        chunk = order[at:at + 4096]
+        for seed in chunk[~flat[chunk]].tolist():
+            if flat[seed]:
+                continue
+            y, x = divmod(seed, n)
+            rect = _grow(face, cover, x, y, t)
+            cover.add(*rect)
             rects.append(rect)
     return rects
 
 
-def _grow(face: _Face, covered: np.ndarray, x: int, y: int, t: float) -> tuple:
-    """Step 2 of the slide, from seed texel (x, y)."""
+def _grow(face: _Face, cover: _Cover, x: int, y: int, t: float) -> tuple:
+    """Step 2 of the slide, from seed texel (x, y). The strips are scored from the prefix sums,
+    and a strip holding covered texels is not taken; of the others, the largest score wins
+    (ties: left, right, top, bottom)."""
     n = face.n
     x0, y0, x1, y1 = x, y, x + 1, y + 1
     total = float(face.lum[y, x])
     dark = total <= 0.0
     while True:
         best, best_score, best_energy = None, -1.0, 0.0
-        # The four strips: (which side, its energy and count of lit texels, is it free)
+        # The four strips: (which side, its energy and count of lit texels, its length), each
+        # inside the face and free of covered texels
         strips = []
-        if x0 > 0 and not covered[y0:y1, x0 - 1].any():
-            strips.append(("left", face.col_strip(x0 - 1, y0, y1)))
-        if x1 < n and not covered[y0:y1, x1].any():
-            strips.append(("right", face.col_strip(x1, y0, y1)))
-        if y0 > 0 and not covered[y0 - 1, x0:x1].any():
-            strips.append(("top", face.row_strip(y0 - 1, x0, x1)))
-        if y1 < n and not covered[y1, x0:x1].any():
-            strips.append(("bottom", face.row_strip(y1, x0, x1)))
-        for side, (energy, lit) in strips:
+        if x0 > 0 and cover.col_free(x0 - 1, y0, y1):
+            strips.append((0, *face.col_strip(x0 - 1, y0, y1), y1 - y0))
+        if x1 < n and cover.col_free(x1, y0, y1):
+            strips.append((1, *face.col_strip(x1, y0, y1), y1 - y0))
+        if y0 > 0 and cover.row_free(y0 - 1, x0, x1):
+            strips.append((2, *face.row_strip(y0 - 1, x0, x1), x1 - x0))
+        if y1 < n and cover.row_free(y1, x0, x1):
+            strips.append((3, *face.row_strip(y1, x0, x1), x1 - x0))
+        for side, energy, lit, length in strips:
             if dark:  # black grows over black, the longest strip first
                 if lit:
                     continue
-                score = (y1 - y0) if side in ("left", "right") else (x1 - x0)
+                score = length
             else:
                 score = energy / total
                 if not score > t:
@@ -225,11 +306,11 @@ def _grow(face: _Face, covered: np.ndarray, x: int, y: int, t: float) -> tuple:
         if best is None:
             return x0, y0, x1, y1
         total += best_energy
-        if best == "left":
+        if best == 0:
             x0 -= 1
-        elif best == "right":
+        elif best == 1:
             x1 += 1
-        elif best == "top":
+        elif best == 2:
             y0 -= 1
         else:
             y1 += 1
@@ -239,7 +320,7 @@ def median_cut(env: EnvMap, count: int) -> list[AreaLight]:
     """Debevec's median cut of the whole map into `count` regions with energy (fewer only when
     fewer texels have any), each trimmed to its lit texels: the regions alone, without the
     greedy split's count (brute force's directions, bench/brute_force.py)."""
-    faces = [_Face(env, f) for f in range(6)]
+    faces = split_faces(env)
     return [faces[f].light(r) for f, r in _median_cut(faces, count) if faces[f].has_energy(r)]
 
 

@@ -33,11 +33,11 @@ def picture(env: EnvMap, split) -> np.ndarray:
     ids = np.zeros((6, n, n), np.int64)  # 1 + light index, or -(2 + dark index)
     approx = np.zeros((6, n, n, 3))
     for i, a in enumerate(split.lights):
-        x0, y0, x1, y1 = a.rect
+        x0, y0, x1, y1 = split.rect_on(a, n)
         ids[a.face, y0:y1, x0:x1] = i + 1
         approx[a.face, y0:y1, x0:x1] = a.radiance
     for i, a in enumerate(split.dark):
-        x0, y0, x1, y1 = a.rect
+        x0, y0, x1, y1 = split.rect_on(a, n)
         ids[a.face, y0:y1, x0:x1] = -(i + 2)  # -1 is the cross's outside
     k = exposure_for(env)
     scale = max(1, 1024 // (4 * n))  # about 1024 pixels across

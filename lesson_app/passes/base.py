@@ -162,6 +162,7 @@ class Frame:
     camera: dict = field(default_factory=dict)
     lights: list = field(default_factory=list)  # the lights shaded, as the step sees them
     environment: tuple | None = None  # (environment light, map, split) in the environment steps
+    light_groups: object = None  # lights/light_groups.py LightGroups: what the frame's lights are
     caster_sets: dict = field(default_factory=dict)  # light -> the casters inside its frustum
     latest: dict = field(default_factory=dict, repr=False)  # name -> the key last written
     io: PassIO | None = field(default=None, repr=False)  # while a pass runs: what it may touch
