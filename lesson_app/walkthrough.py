@@ -4,6 +4,8 @@ step's title, slide, what to notice, knob values and ms per pass."""
 
 from __future__ import annotations
 
+import time as _time
+
 from pathlib import Path
 
 import numpy as np
@@ -98,9 +100,16 @@ def _write_pictures(folder, scene, the_scene, size_wh, time, gpu) -> list[Path]:
     written, tiles = [], []
     md = ["# Walkthrough", "", f"Scene `{scene}`, {size_wh[0]}x{size_wh[1]}, t = {time} s; "
           f"renderer: {gpu.renderer}; times by `{gpu.timer.clock}`.", ""]
-    for step in all_steps():
+    steps = all_steps()
+    started = _time.perf_counter()
+    for i, step in enumerate(steps):
         md += [f"## {step.number}. {step.title} (`{step.id}`, slide {step.slide})", "", step.notice, ""]
-        for job, result in render_step(gpu, the_scene, step, size_wh, time):
+        # A line a step as it is done: the walkthrough takes minutes on a CPU rasteriser, and
+        # a command silent until it ends looks stuck.
+        rendered = render_step(gpu, the_scene, step, size_wh, time)
+        print(f"[{i + 1}/{len(steps)}] step {step.number} {step.id}: {len(rendered)} picture"
+              f"{'s' * (len(rendered) != 1)} ({_time.perf_counter() - started:.0f} s)", flush=True)
+        for job, result in rendered:
             preset = job.preset
             name = step.tag + (f"-{preset}" if preset else "") + ".png"
             images.save_png(folder / name, result.srgb8())

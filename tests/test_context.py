@@ -5,16 +5,38 @@ from lesson_app.errors import LessonError
 from lesson_app.gpu import context
 
 
-def test_no_context_says_what_to_install(monkeypatch):
-    def fail(**kwargs):
-        raise Exception("eglInitialize failed (0x3001)")
+@pytest.mark.parametrize("platform, backend, kwargs, remedy", [
+    ("linux", "EGL", {"backend": "egl"}, "apt-get install"),
+    ("darwin", "CGL", {}, "macOS provides OpenGL 4.1"),
+    ("win32", "WGL", {}, "update the graphics driver"),
+    ("freebsd14", "EGL", {"backend": "egl"}, "apt-get install"),
+])
+def test_each_desktop_gets_its_own_headless_context(monkeypatch, platform, backend, kwargs, remedy):
+    """EGL on Linux, moderngl's default (CGL, WGL) on macOS and Windows: the arguments each
+    platform's branch passes, and, when its context cannot be made, one line naming the
+    backend, the loader's words and what to do."""
+    asked = []
+
+    def fail(**given):
+        asked.append(given)
+        raise Exception("no context here (0x3001)\nsecond line")
 
     monkeypatch.setattr(moderngl, "create_context", fail)
     with pytest.raises(LessonError) as e:
-        context.headless()
+        context.headless(platform=platform)
     msg = str(e.value)
+    assert asked == [{"standalone": True, "require": context.GL_FLOOR, **kwargs}]
     assert "\n" not in msg
-    assert "EGL" in msg and "3.3" in msg and "eglInitialize failed" in msg and "apt-get install" in msg
+    assert f"through {backend}" in msg and "3.3" in msg and "no context here (0x3001)" in msg and remedy in msg
+
+
+def test_this_machine_s_branch_is_the_one_every_test_runs_on(gpu):
+    """The shared context of every other test came through headless() on this platform."""
+    import sys
+
+    _, name, _ = context.headless_backend(sys.platform)
+    assert name == ("EGL" if sys.platform.startswith("linux") else "CGL" if sys.platform == "darwin" else "WGL")
+    assert gpu.ctx.version_code >= context.GL_FLOOR
 
 
 def test_fragment_path_is_forceable(gpu):

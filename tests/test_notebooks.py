@@ -218,3 +218,50 @@ def test_notebook_runs_and_its_checks_pass(path, kernel_name, monkeypatch):
     assert not errors
     checks = [c for c in book.cells if c.cell_type == "code" and "assert" in c.source]
     assert checks and text.count("check passed") == len(checks), text
+
+
+def test_jupyter_saves_the_checkout_s_notebooks_without_outputs(tmp_path):
+    """jupyter_server_config.py in the repository's root, given to a Jupyter server as the
+    notebooks' page says (--config): a notebook of docs/notebooks is written without its outputs (the committed form,
+    test_committed_without_outputs), one elsewhere as it is."""
+    import shutil
+    import socket
+    import subprocess
+    import sys
+    import time
+    import urllib.request
+
+    root = Path(__file__).resolve().parents[1]
+    shutil.copy(root / "jupyter_server_config.py", tmp_path)
+    (tmp_path / "docs" / "notebooks").mkdir(parents=True)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    jupyter = Path(sys.executable).parent / "jupyter"
+    proc = subprocess.Popen([str(jupyter), "server", "--config=jupyter_server_config.py", "--no-browser", f"--port={port}", "--ip=127.0.0.1",
+                             "--IdentityProvider.token=t", f"--ServerApp.root_dir={tmp_path}", "--allow-root"],
+                            cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    base = f"http://127.0.0.1:{port}/api"
+    try:
+        for _ in range(120):
+            try:
+                urllib.request.urlopen(f"{base}/status?token=t", timeout=2)
+                break
+            except OSError:
+                time.sleep(0.25)
+        cell = {"cell_type": "code", "source": "1 + 1", "metadata": {}, "execution_count": 3,
+                "outputs": [{"output_type": "execute_result", "execution_count": 3, "metadata": {},
+                             "data": {"text/plain": "2"}}]}
+        book = {"nbformat": 4, "nbformat_minor": 5, "metadata": {}, "cells": [dict(cell, id="a")]}
+        for rel in ("docs/notebooks/mine.ipynb", "elsewhere.ipynb"):
+            body = json.dumps({"type": "notebook", "format": "json", "content": book}).encode()
+            req = urllib.request.Request(f"{base}/contents/{rel}?token=t", data=body, method="PUT",
+                                         headers={"Content-Type": "application/json"})
+            urllib.request.urlopen(req, timeout=30)
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+    mine = json.loads((tmp_path / "docs" / "notebooks" / "mine.ipynb").read_text())["cells"][0]
+    other = json.loads((tmp_path / "elsewhere.ipynb").read_text())["cells"][0]
+    assert mine["outputs"] == [] and mine["execution_count"] is None and "".join(mine["source"]) == "1 + 1"
+    assert other["outputs"] and other["execution_count"] == 3

@@ -74,6 +74,11 @@ def test_walkthrough_runs_with_a_clean_stderr(installed):
         for name in [step.tag] + [f"{step.tag}-{p}" for p in step.presets]:
             assert (out / f"{name}.png").stat().st_size > 500, name
     assert (out / "contact_sheet.png").is_file() and (out / "index.md").is_file()
+    # A line a step while it works, the last one the files written.
+    lines = proc.stdout.splitlines()
+    steps = all_steps()
+    assert [line.split("]")[0] for line in lines[:len(steps)]] == [f"[{i + 1}/{len(steps)}" for i in range(len(steps))]
+    assert lines[-1].startswith("wrote ")
 
 
 def test_reference_and_split_env_run_from_the_wheel(installed):

@@ -305,6 +305,10 @@ def test_a_still_paused_view_is_not_rendered_again(open_app):
     assert np.array_equal(frame(app), first) and app.renders == 1  # the last frame, shown again
     assert app.still
     assert run_for(app, 1.0) < 0.5 and app.renders == 1  # waits for input, not a busy loop
+    # Nor is it presented again: after the frames that follow an input, the panel and the
+    # view stay as they are on screen, and the idle window costs next to no CPU.
+    presented = app.presents
+    assert run_for(app, 1.5) < 0.1 and app.presents == presented and app.renders == 1
     glfw.set_window_should_close(app.display.window, False)
     press(app, glfw.KEY_K)  # a change renders once
     frame(app)

@@ -170,3 +170,34 @@ def test_a_long_shading_pass_answers_between_its_bands_and_draws_the_same(monkey
         np.testing.assert_array_equal(r.render(0.7).read_target("display"), whole)  # complete again
     finally:
         r.release()
+
+
+def test_a_playing_animation_is_previewed_no_coarser_than_a_quarter():
+    """While only the animation plays, the preview keeps a readable picture: at most 1/4 of the
+    width and height (fewer lights, and fewer frames a second, before coarser blocks); a drag
+    may still go to the coarsest."""
+    from lesson_app.window.preview import PLAYING_DIVISOR
+
+    preview = Preview(frame=0.1)
+    preview.costs["slow"] = Cost(screen=0.2, shading=28.0, shadows=9.0, lights=9)
+    assert preview.choose(["slow"]).divisor == DIVISORS[-1]  # nothing fits: the coarsest
+    playing = preview.choose(["slow"], PLAYING_DIVISOR)
+    assert playing == Level(PLAYING_DIVISOR, 1)  # the coarsest it allows: one light at 1/4
+    preview.took(["slow"], playing, 5.0)  # overran: no coarser still
+    assert preview.choose(["slow"], PLAYING_DIVISOR).divisor == PLAYING_DIVISOR
+    assert preview.choose(["new"], PLAYING_DIVISOR) == Level(PLAYING_DIVISOR, 1)
+    assert all(lv.divisor <= PLAYING_DIVISOR for lv in candidates(9, PLAYING_DIVISOR))
+
+
+def test_the_window_plays_step_2_at_a_readable_preview(open_app):
+    """The robot dancing on step 2 (PCF), the animation playing and nothing else moving: every
+    frame at 1/4 of the view's width or finer."""
+    from lesson_app.window.preview import PLAYING_DIVISOR
+
+    app = open_app("pcf", size=WINDOW, paused=False, quiet=0.25)
+    sizes = []
+    for _ in range(6):
+        frame(app)
+        sizes.append(tuple(app.left.size))
+    assert not app.session.clock.paused
+    assert all(w * PLAYING_DIVISOR >= app.size[0] and h * PLAYING_DIVISOR >= app.size[1] for w, h in sizes), sizes

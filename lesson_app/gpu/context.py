@@ -1,4 +1,4 @@
-"""The GPU context: headless through EGL, or a window's (glfw). Everything above this module
+"""The GPU context: headless (EGL on Linux, CGL on macOS, WGL on Windows), or a window's (glfw). Everything above this module
 takes a `Gpu` and never asks where its context came from (one renderer, two front ends)."""
 
 from __future__ import annotations
@@ -61,13 +61,38 @@ def wrap(ctx: moderngl.Context, *, no_compute: bool = False, clock: str = "auto"
     return gpu
 
 
-def headless(*, no_compute: bool = False, clock: str = "auto") -> Gpu:
+# How each desktop makes a context without a window: EGL on Linux (Mesa's or a GPU driver's);
+# moderngl's default elsewhere (CGL on macOS, WGL on Windows, through an invisible window).
+# What is missing when it fails, said in the platform's own terms.
+HEADLESS = {
+    "linux": ({"backend": "egl"}, "EGL",
+              "install Mesa's EGL and drivers (apt-get install libegl1 libgl1-mesa-dri) or a GPU driver with EGL"),
+    "darwin": ({}, "CGL",
+               "macOS provides OpenGL 4.1 core from 10.9 on; on a virtual machine without a GPU it may be missing"),
+    "win32": ({}, "WGL",
+              "update the graphics driver (a remote desktop or a virtual machine without a GPU may offer "
+              "only OpenGL 1.1; Mesa's llvmpipe opengl32.dll beside python.exe is a software fallback)"),
+}
+
+
+def headless_backend(platform: str) -> tuple[dict, str, str]:
+    """(create_context's keyword arguments, the backend's name, what to do when it fails) for a
+    sys.platform value; other Unixes (the BSDs) as Linux."""
+    for prefix in ("linux", "darwin", "win32"):
+        if platform.startswith(prefix):
+            return HEADLESS[prefix]
+    return HEADLESS["linux"]
+
+
+def headless(*, no_compute: bool = False, clock: str = "auto", platform: str | None = None) -> Gpu:
+    import sys
+
+    kwargs, name, remedy = headless_backend(platform or sys.platform)
     try:
-        ctx = moderngl.create_context(standalone=True, backend="egl", require=GL_FLOOR)
+        ctx = moderngl.create_context(standalone=True, require=GL_FLOOR, **kwargs)
     except Exception as e:  # moderngl/glcontext raise plain Exceptions with the loader's text
         detail = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise LessonError(
-            f"no headless OpenGL {GL_FLOOR // 100}.3 core context through EGL ({detail}); "
-            "install Mesa's EGL and drivers (apt-get install libegl1 libgl1-mesa-dri) "
-            "or a GPU driver with EGL") from None
+            f"no headless OpenGL {GL_FLOOR // 100}.3 core context through {name} ({detail}); "
+            f"{remedy}") from None
     return wrap(ctx, no_compute=no_compute, clock=clock)

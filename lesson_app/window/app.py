@@ -26,7 +26,7 @@ from lesson_app.window.camera import Orbit
 from lesson_app.window.display import Display
 from lesson_app.window.panel import WIDTH as PANEL_WIDTH, Panel
 from lesson_app.window.present import Presenter
-from lesson_app.window.preview import FULL, QUIET_S, Preview
+from lesson_app.window.preview import DIVISORS, FULL, PLAYING_DIVISOR, QUIET_S, Preview
 from lesson_app.window.session import Session
 from lesson_app.window.timings import Smoothed
 from lesson_app.window.watch import FolderWatcher, ShaderWatcher
@@ -34,6 +34,7 @@ from lesson_app.window.watch import FolderWatcher, ShaderWatcher
 TITLE_EVERY = 0.25  # seconds between title updates (each is a round trip to the X server)
 GRAB_PX = 6  # how near the divider a press grabs it rather than orbiting
 IDLE_WAIT = 0.25  # seconds a still view waits for input (the shader watch still runs this often)
+SETTLE_FRAMES = 3  # frames presented after the last input before a still view stops drawing
 NOTE_SECONDS = 3.0  # how long a confirmation (shaders reloaded, screenshot written) stays up
 UI_SCALES = (0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.5, 3.0)  # of ImGui's 13 px font and the panel
 
@@ -71,6 +72,7 @@ class App:
         self.timings = {"left": Smoothed(), "right": Smoothed()}
         self.graphs = {"left": [], "right": []}
         self.light_counts = {"left": 0, "right": 0}
+        self.light_groups = {"left": "", "right": ""}  # what the environment's lights are
         self.frame_ms = Smoothed()
         self.title = ""
         self.left = self.right = self.presenter = self._imgui = None
@@ -85,6 +87,13 @@ class App:
         self._moved_at = -float("inf")  # when the camera or a knob last changed
         self._urgent = False  # a key since the frame in progress began: a preview stops too
         self.note, self._note_until = "", 0.0  # a short confirmation over the view
+        # Input seen (every callback counts it), and as much of it as the last presented frame
+        # had: a still view with nothing new is not drawn again (the panel and present would
+        # cost a third of a core four times a second, a laptop's battery in a lecture).
+        self._inputs, self._presented = 0, -1
+        self._settle = 0  # frames still to present after input: imgui settles over a few
+        self.presents = 0  # frames presented (panel drawn, buffers swapped)
+        self._steps_changed = False  # a step file changed, seen while idle
         self.renders = 0  # frames rendered (a still, paused view renders none)
         self.interrupted = 0  # frames stopped by input
         self.iconified = False
@@ -120,16 +129,29 @@ class App:
         glfw.set_cursor_pos_callback(win, self.on_cursor)
         glfw.set_scroll_callback(win, self.on_scroll)
         glfw.set_window_iconify_callback(win, self.on_iconify)
+        glfw.set_window_refresh_callback(win, self.on_refresh)
+        char = glfw.set_char_callback(win, None)  # imgui's, wrapped: typing counts as input
+        glfw.set_char_callback(win, lambda w, c: (self._input(), char and char(w, c)))
+
+    def _input(self) -> None:
+        self._inputs += 1
+
+    def on_refresh(self, win) -> None:
+        """The window's contents were lost (uncovered, resized): present again."""
+        self._input()
 
     def on_iconify(self, win, iconified) -> None:
+        self._input()
         self.iconified = bool(iconified)
 
     def on_key(self, win, key, scancode, action, mods) -> None:
+        self._input()
         self._imgui.keyboard_callback(win, key, scancode, action, mods)
         if action != glfw.RELEASE and not imgui.get_io().want_text_input:
             self.handle_key(key, mods, repeat=action == glfw.REPEAT)
 
     def on_mouse_button(self, win, button, action, mods) -> None:
+        self._input()
         self._imgui.mouse_button_callback(win, button, action, mods)
         if button != glfw.MOUSE_BUTTON_LEFT:
             return
@@ -142,6 +164,7 @@ class App:
             self._drag = "divider" if self.session.split and near else "orbit"
 
     def on_cursor(self, win, x, y) -> None:
+        self._input()
         self._imgui.mouse_callback(win, x, y)
         dx, dy = x - self._cursor[0], y - self._cursor[1]
         self._cursor = (x, y)
@@ -153,6 +176,7 @@ class App:
             self.session.divider = min(max((x - left) / max(width, 1), 0.0), 1.0)
 
     def on_scroll(self, win, dx, dy) -> None:
+        self._input()
         self._imgui.scroll_callback(win, dx, dy)
         if not imgui.get_io().want_capture_mouse:
             self.orbit.zoom(dy)
@@ -274,7 +298,8 @@ class App:
         glfw.poll_events()
         start = time.perf_counter()
         self._follow_size()
-        if self.step_watcher.changed():
+        if self._steps_changed or self.step_watcher.changed():
+            self._steps_changed = False
             self.reload_steps()
         self._follow_steps()
         if self._reload or self.watcher.changed(self._shader_files()):
@@ -316,6 +341,9 @@ class App:
             self._screenshot = False
             self._write_screenshot(self.presenter.read(self.display.framebuffer_size), "window")
         glfw.swap_buffers(self.display.window)
+        self.presents += 1
+        self._settle = SETTLE_FRAMES if self._inputs != self._presented else max(self._settle - 1, 0)
+        self._presented = self._inputs
         if rendering:  # the ms of a frame rendered, not of a still view's panel
             self.frame_ms.add({"frame": (time.perf_counter() - start) * 1e3})
             self.preview.turned(time.perf_counter() - start, rendered)
@@ -333,10 +361,31 @@ class App:
             return
         if self.still:  # nothing to render: wait for input rather than redraw the panel
             glfw.wait_events_timeout(IDLE_WAIT)
+            if self._idle():
+                return
         elif self.session.clock.paused and self._drawn == self._state(self.session.clock.time(), self._level()):
             # a preview on screen and the view just stopped: wait for input until it is still
             glfw.wait_events_timeout(max(self.quiet - (time.perf_counter() - self._moved_at), 0.0))
         self.step_once()
+
+    def _idle(self) -> bool:
+        """Still, and nothing on screen would change: no input since the last presented frame
+        (nor in the few before it), no confirmation due to go, the view's size and the watched
+        files as they were. A changed file is left for step_once to act on."""
+        if self._inputs != self._presented or self._settle > 0:
+            return False
+        if self.note and time.perf_counter() >= self._note_until:
+            self.note = ""  # its time is up: draw it away, once
+            return False
+        if self._view() != (self.x0, self.size):
+            return False
+        if self.step_watcher.changed():
+            self._steps_changed = True
+            return False
+        if self.watcher.changed(self._shader_files()):
+            self._reload = True
+            return False
+        return True
 
     @property
     def still(self) -> bool:
@@ -348,8 +397,12 @@ class App:
         return [s.step.id] + ([s.right_step.id] if s.split else [])
 
     def _level(self):
-        """The resolution and lights to render at: a preview while interacting, else full."""
-        return self.preview.choose(self.shown_ids()) if self.interacting else FULL
+        """The resolution and lights to render at: a preview while interacting, else full;
+        while only the animation plays, a preview no coarser than PLAYING_DIVISOR."""
+        if not self.interacting:
+            return FULL
+        moving = time.perf_counter() - self._moved_at < self.quiet
+        return self.preview.choose(self.shown_ids(), DIVISORS[-1] if moving else PLAYING_DIVISOR)
 
     def _at_level(self, level) -> None:
         self._rendering = level
@@ -509,6 +562,7 @@ class App:
         # The pass graph of this frame (ran, cached or skipped, and why), and its lights.
         self.graphs[side] = [(p.name, status, reason) for p, status, reason in frame.ran]
         self.light_counts[side] = len(frame.lights)
+        self.light_groups[side] = frame.light_groups.describe() if frame.light_groups else ""
         return True
 
     def _check_gl(self) -> None:

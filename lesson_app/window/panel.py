@@ -266,6 +266,10 @@ class Panel:
         state = "paused" if app.session.clock.paused else "playing"
         lights = app.light_counts["left"] or len(app.scene.lights)
         imgui.text(f"{app.scene.name}: {lights} light(s) shaded, {w} x {h}")
+        groups = app.light_groups["left"]
+        if groups:  # the environment's lights: the split's own and the merged, with their shares
+            imgui.text_wrapped(groups)
+            self.shown.append(f"groups:{groups}")
         imgui.text(f"t = {t:.2f} s ({state}); {app.gpu.renderer}")
         picture = app.picture_label
         imgui.text(f"picture: {picture}")

@@ -15,6 +15,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 DIVISORS = (1, 2, 4, 8, 16)  # of the view's width and height
+# While the animation plays and nothing else moves, no coarser than this: a playing robot is
+# watched, not steered, and blocks of 8 or 16 pixels make it and its shadow unreadable from a
+# classroom's back row; it plays at fewer frames a second instead, with fewer lights first.
+PLAYING_DIVISOR = 4
 FRAME_S = 0.1  # a preview's turn of the loop: ten frames a second
 OVERHEAD_S = 0.025  # the rest of a turn (events, panel, presenting, swap) until measured
 HYSTERESIS = 0.8  # finer only with this share of the budget to spare: no flicker between two
@@ -85,11 +89,12 @@ def measure(frame, level: Level, seconds: float, offered: int, old: Cost | None 
     return Cost(ms["screen"] * pixels, ms["shading"] * pixels * scale, shadows, lights)
 
 
-def candidates(lights: int) -> list[Level]:
-    """Levels from the finest: all lights at each resolution, then fewer lights at the two
-    coarsest (halving down to one)."""
-    out = [Level(d) for d in DIVISORS]
-    for d in DIVISORS[-2:]:
+def candidates(lights: int, coarsest: int = DIVISORS[-1]) -> list[Level]:
+    """Levels from the finest: all lights at each resolution up to `coarsest`, then fewer
+    lights at the two coarsest (halving down to one)."""
+    divisors = [d for d in DIVISORS if d <= coarsest]
+    out = [Level(d) for d in divisors]
+    for d in divisors[-2:]:
         n = lights // 2
         while n >= 1:
             out.append(Level(d, n))
@@ -119,10 +124,12 @@ class Preview:
         """A turn of the loop took `seconds`, `rendering` of them in the renderer."""
         self.overhead += 0.3 * (max(seconds - rendering, 0.0) - self.overhead)
 
-    def choose(self, keys: list[str]) -> Level:
+    def choose(self, keys: list[str], coarsest: int = DIVISORS[-1]) -> Level:
+        """The level of the next preview frame, no coarser than `coarsest` (PLAYING_DIVISOR
+        while only the animation moves)."""
         shown = tuple(keys)
         lights = max([self.costs[k].lights for k in keys if k in self.costs] or [1])
-        levels = candidates(lights)
+        levels = candidates(lights, coarsest)
         if shown in self.last:
             level, took = self.last[shown]
             i = levels.index(level) if level in levels else len(levels) - 1
@@ -132,7 +139,7 @@ class Preview:
                 return levels[i - 1]
             return level
         if any(k not in self.costs for k in keys):
-            return Level(DIVISORS[-1], 1)
+            return Level(max(d for d in DIVISORS if d <= coarsest), 1)
         return next((lv for lv in levels if self.predict(keys, lv) <= self.budget), levels[-1])
 
     def predict(self, keys: list[str], level: Level) -> float:
