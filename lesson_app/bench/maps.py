@@ -121,7 +121,8 @@ def run(args) -> dict:
         print(f"{row['map']:22s} {row['split_lights']:4d} lights -> {row['lights_shaded']:3d} shaded  "
               f"frame {row['frame_ms']:7.1f} ms ({row['to_builtin']:.1f}x)  "
               + "  ".join(f"{s}: {row[s]['shadow_rmse']:.3f}" for s in scenes), flush=True)
-    command = ("lesson-app bench --only maps" + (" --quick" if args.quick else "")
+    alone = getattr(args, "only", None) == "maps"  # else a part of the whole bench's run
+    command = ("lesson-app bench" + (" --only maps" if alone else "") + (" --quick" if args.quick else "")
                + (f" --env {args.env}" if args.env != BUILTIN else "")
                + (f" --scene {args.scene}" if args.scene != "default" else "")
                + (f" --size {args.size}" if args.size else "") + f" --out {args.out}")
