@@ -291,3 +291,11 @@ def test_a_large_map_is_split_on_faces_summed_in_blocks():
     first = split.lights[0]
     x0, y0, x1, y1 = split.rect_on(first, n)
     assert borders[first.face, y0, x0] == 1 and borders.shape == (6, n, n)
+
+
+def test_a_face_size_without_a_fitting_factor_is_split_as_it_is():
+    """514 = 2 x 257: halving leaves faces over SPLIT_FACE, and no factor brings them between
+    half of it and it; a prime size likewise: the split works on the map's own faces."""
+    for n in (514, 257):
+        assert split_module.split_faces(EnvMap(np.ones((6, n, n, 3), np.float32), "odd"))[0].n == n
+    assert split_module.split_faces(EnvMap(np.ones((6, 300, 300, 3), np.float32), "even"))[0].n == 150

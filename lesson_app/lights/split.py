@@ -155,9 +155,11 @@ SPLIT_FACE = 256
 def split_faces(env: EnvMap) -> list["_Face"]:
     """The six faces the split works on: the map's own, or, on a map of faces larger than
     SPLIT_FACE, blocks of f x f texels summed (f the smallest whole factor of the size that
-    brings it within SPLIT_FACE; none: the map's own)."""
+    brings it within SPLIT_FACE and no smaller than half of it; none, as for a prime size: the
+    map's own)."""
     n = env.size
-    f = next((f for f in range(2, n + 1) if n % f == 0 and n // f <= SPLIT_FACE), 1) if n > SPLIT_FACE else 1
+    f = next((f for f in range(2, n + 1) if n % f == 0 and SPLIT_FACE // 2 <= n // f <= SPLIT_FACE), 1) \
+        if n > SPLIT_FACE else 1
     omega = env.solid_angles()
     if f == 1:
         return [_Face(i, env.faces[i].astype(np.float64), omega[i], env.directions()[i]) for i in range(6)]
