@@ -19,7 +19,6 @@ LEAK_V = 0.3  # a step's V above this inside the umbra: a leak
 LIT_V = 0.99  # truth V above this: lit (and either V below it: the shadow region)
 
 FIGURES = ("leak", "shadow_rmse", "lit_rmse", "mean_v_lit")
-COUNTS = ("pixels", "umbra_pixels", "shadow_pixels", "lit_pixels")
 # Which way each figure is better: a bound is a maximum for these, a minimum for the others.
 LOWER_IS_BETTER = {"leak": True, "shadow_rmse": True, "lit_rmse": True, "mean_v_lit": False}
 

@@ -43,9 +43,6 @@ class Gpu:
         return {"renderer": self.renderer, "gl_version": self.gl_version,
                 "compute": self.compute, "clock": self.timer.clock}
 
-    def check_error(self) -> str:
-        return self.ctx.error
-
 
 def wrap(ctx: moderngl.Context, *, no_compute: bool = False, clock: str = "auto") -> Gpu:
     """A Gpu around an existing context (the window's, or a headless one)."""

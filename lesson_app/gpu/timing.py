@@ -10,8 +10,6 @@ from __future__ import annotations
 import time
 from contextlib import contextmanager
 
-CLOCKS = ("gl_timer_query", "wall_finish")
-
 
 def choose_clock(requested: str, software: bool) -> str:
     if requested == "auto":

@@ -5,10 +5,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-# The kinds a pass can be; `gbuffer` (the camera's surface points) and `visibility` (one
-# light's shadow test and shading) are this project's additions to the usual list.
-KINDS = ("gbuffer", "depth", "basis", "filter", "blocker", "visibility", "shade", "split",
-         "compose", "present")
 # The passes a step file may list (`passes = [...]`), in the order a frame runs them, each with
 # the ones it needs before it: a step names its frame, and a name the engine does not know, or
 # a filter with no basis images to filter, is an error rather than a pass quietly left out.

@@ -17,7 +17,6 @@ import moderngl
 from lesson_app.gpu.geometry import set_uniforms
 from lesson_app.passes.base import Pass
 
-FILTERS = ("blur", "sat", "mip")
 _LAYERED = {"vert": "common/layered.vert", "geom": "common/layered.geom"}
 
 

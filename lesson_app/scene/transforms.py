@@ -34,6 +34,3 @@ def apply(points: np.ndarray, m: np.ndarray) -> np.ndarray:
     p = np.c_[points, np.ones(len(points))] @ m
     return p[:, :3] / p[:, 3:4]
 
-
-def apply_dir(vectors: np.ndarray, m: np.ndarray) -> np.ndarray:
-    return np.asarray(vectors) @ m[:3, :3]
