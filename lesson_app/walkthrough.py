@@ -5,7 +5,6 @@ step's title, slide, what to notice, knob values and ms per pass."""
 from __future__ import annotations
 
 import time as _time
-
 from pathlib import Path
 
 import numpy as np

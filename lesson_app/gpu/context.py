@@ -1,5 +1,6 @@
-"""The GPU context: headless (EGL on Linux, CGL on macOS, WGL on Windows), or a window's (glfw). Everything above this module
-takes a `Gpu` and never asks where its context came from (one renderer, two front ends)."""
+"""The GPU context: headless (EGL on Linux, CGL on macOS, WGL on Windows), or a window's
+(glfw). Everything above this module takes a `Gpu` and never asks where its context came from
+(one renderer, two front ends)."""
 
 from __future__ import annotations
 

@@ -75,8 +75,8 @@ def split_borders(split, size: int) -> np.ndarray:
 
 
 def area_lights(env_light: EnvironmentLight, lights: list) -> list[DirectionalLight]:
-    """The split's lights (or their groups, lights/light_groups.py) as distant area lights, each a uniform disc (spherical cap) of the
-    same solid angle Omega around its direction: angular radius sigma with
+    """The split's lights (or their groups, lights/light_groups.py) as distant area lights, each
+    a uniform disc (spherical cap) of the same solid angle Omega around its direction: angular radius sigma with
     Omega = 2 pi (1 - cos sigma). The shader integrates its cosine exactly, horizon clipping
     included (glsl/common/light_pass.glsl, cap_irradiance), so a wide light that straddles a
     surface's horizon lights it only with its part above. Its `radiance` (colour times

@@ -5,8 +5,8 @@ Why: a real map's many small bright texels (windows, lamps, a sun's halo) become
 the greedy split's lights (lights/split.py), most of them carrying a fraction of a per cent of
 the energy, each with its own shadow passes. Sorted by energy, the lights are kept one by one
 until the rest carries under `rest_share` of the map's energy (or `max_lights` are kept; a
-split of no more lights than that is drawn as it is); the rest is cut into groups by direction and each group becomes one distant area light. Nothing is
-lost or counted twice: a group's energy is the sum of its members', so the kept lights, the
+split of no more lights than that is drawn as it is); the rest is cut into groups by direction
+and each group becomes one distant area light. Nothing is lost or counted twice: a group's energy is the sum of its members', so the kept lights, the
 groups and the split's black rectangles still hold the map's energy.
 
 A group's light is a uniform cap (the shape every environment light is drawn as,
@@ -117,23 +117,23 @@ class _Tables:
     def __init__(self, lights: list, lum: np.ndarray, total: float):
         self.lights, self.lum, self.total = lights, lum, total
         self.dirs = np.array([np.asarray(a.direction, np.float64) for a in lights]).reshape(-1, 3)
-        self.mean = np.array([_cap_mean(a.solid_angle) for a in lights]) [:, None] * self.dirs
+        self.mean = np.array([_cap_mean(a.solid_angle) for a in lights])[:, None] * self.dirs
 
     def moment(self, g: tuple) -> tuple[np.ndarray, float]:
         """(sum_i E_i r_i, sum_i E_i) over the group."""
         i = np.asarray(g)
         return self.lum[i] @ self.mean[i], float(self.lum[i].sum())
 
-    def cos_sigma(self, g: tuple) -> float:
+    @staticmethod
+    def cos_sigma(moment: np.ndarray, e: float) -> float:
         """The moment-matched cap's cos sigma, no wider than a hemisphere (a cap wider than that
         cannot match the moment: its far side would face away from every surface it lights)."""
-        m, e = self.moment(g)
-        return min(max(2.0 * float(np.linalg.norm(m)) / e - 1.0, 0.0), 1.0) if e > 0 else 0.0
+        return min(max(2.0 * float(np.linalg.norm(moment)) / e - 1.0, 0.0), 1.0) if e > 0 else 0.0
 
     def weight(self, g: tuple) -> float:
         """The group's share of the energy times tan(sigma)."""
-        c = self.cos_sigma(g)
-        e = float(self.lum[np.asarray(g)].sum())
+        m, e = self.moment(g)
+        c = self.cos_sigma(m, e)
         return e / self.total * math.sqrt(max(1.0 - c * c, 0.0)) / max(c, 1e-6)
 
     def median_cut(self, indices: list, most: float) -> list[tuple]:
@@ -158,7 +158,7 @@ class _Tables:
         energy = np.sum([np.asarray(self.lights[i].energy, np.float64) for i in g], axis=0)
         length = float(np.linalg.norm(moment))
         direction = moment / length if length > 0 else np.array([0.0, 1.0, 0.0])
-        omega = 2 * math.pi * (1.0 - self.cos_sigma(g))
+        omega = 2 * math.pi * (1.0 - self.cos_sigma(moment, e))
         if omega <= 0:  # point-like members: the smallest cap of its members
             omega = min(float(self.lights[i].solid_angle) for i in g)
         return MergedLight(direction, omega, energy / omega, energy, tuple(int(i) for i in g))
