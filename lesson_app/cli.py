@@ -44,7 +44,8 @@ class _StepsHelp(argparse.HelpFormatter):
         return text
 
 
-def _common(p: argparse.ArgumentParser) -> None:
+def common_options(p: argparse.ArgumentParser) -> None:
+    """The options every rendering command shares (render, reference, window, clip)."""
     p.add_argument("--scene", default="default", help="built-in scene name or a .toml file")
     p.add_argument("--size", type=inputs.SIZE.parse, default="960x540", help="WIDTHxHEIGHT")
     p.add_argument("--time", type=inputs.TIME.parse, default=0.0,
@@ -64,7 +65,9 @@ def _common(p: argparse.ArgumentParser) -> None:
 COMMAND_MODULES = {
     "accuracy": "lesson_app.accuracy.command",
     "bench": "lesson_app.bench.command",
+    "clip": "lesson_app.clip",
     "figures": "lesson_app.figures.command",
+    "notebooks": "lesson_app.notebooks_command",
     "split-env": "lesson_app.lights.split_command",
     "steps": "lesson_app.steps_command",
 }
@@ -93,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true",
                    help="with --against-reference: compare even with a reference made for another "
                         "frame, or one that does not say (a warning, not an error)")
-    _common(p)
+    common_options(p)
 
     p = sub.add_parser("reference", help="ray-cast ground truth of a step's frame (Embree)",
                        formatter_class=_StepsHelp)
@@ -104,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=inputs.SAMPLES.parse, default=64,
                    help="rays per pixel and light (stratified)")
     p.add_argument("--png", help="also write the reference picture as a PNG")
-    _common(p)
+    common_options(p)
 
     p = sub.add_parser("window", help="open the classroom window (the default command)",
                        formatter_class=_StepsHelp)
@@ -113,7 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ui-scale", type=inputs.UI_SCALE.parse, default=None,
                    help="the panel's text and width, 0.75 to 3 (default: from the monitor's "
                         "DPI and height; keys + and - change it live)")
-    _common(p)
+    common_options(p)
 
     p = sub.add_parser("walkthrough", help="render every step and its presets to a folder")
     p.add_argument("--out", required=True, help="folder for the pictures and index.md")

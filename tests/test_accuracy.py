@@ -8,7 +8,6 @@ regenerate the bounds:
 
 import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -151,13 +150,8 @@ def test_the_real_meshes_ship_inside_the_package_with_their_credits():
 # --- the quick run, held to its bounds ------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("accuracy")
-    start = time.perf_counter()
-    assert cli.main(["accuracy", "--quick", "--out", str(out)]) == 0
-    seconds = time.perf_counter() - start
-    print(f"accuracy --quick: {seconds:.1f} s")
-    return out, json.loads((out / "results.json").read_text())
+def quick(quick_accuracy):
+    return quick_accuracy
 
 
 def test_quick_run_writes_its_files(quick):
@@ -209,16 +203,14 @@ def test_bad_input_is_refused_before_any_frame(tmp_path, capsys):
 # --- shadows that swim --------------------------------------------------------------------------
 
 def test_an_orbit_keeps_the_camera_s_distance_and_height():
-    from lesson_app.accuracy import temporal
-
     cam = load_scene("default").camera
-    moved = temporal.orbit(cam, 3.0)
+    moved = tf.orbit(cam, 3.0)
     offset, after = cam.position - cam.target, moved.position - cam.target
     assert np.linalg.norm(after) == pytest.approx(np.linalg.norm(offset))
     assert after[1] == pytest.approx(offset[1])  # about the up axis
     cos = np.dot(offset[[0, 2]], after[[0, 2]]) / np.linalg.norm(offset[[0, 2]]) ** 2
     assert math.degrees(math.acos(min(cos, 1.0))) == pytest.approx(3.0, abs=1e-6)
-    assert np.allclose(temporal.orbit(moved, -3.0).position, cam.position)
+    assert np.allclose(tf.orbit(moved, -3.0).position, cam.position)
 
 
 def test_swimming_is_the_refit_alone(gpu):

@@ -155,7 +155,7 @@ def test_a_small_orbit_keeps_the_maps_texels():
     frame the window keeps its size and depth range, or changes them by whole steps; its corner
     moves by whole 64ths of its size (whole texels of any map size); and most frames keep the
     frustum as it was, so that the light's maps are reused."""
-    from lesson_app.accuracy.temporal import orbit
+    from lesson_app.scene.transforms import orbit
     from lesson_app.lights.volumes import scene_boxes
     from lesson_app.scene.format import load_scene
 

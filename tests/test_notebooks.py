@@ -218,6 +218,34 @@ def test_notebook_runs_and_its_checks_pass(path, kernel_name, monkeypatch):
     assert not errors
     checks = [c for c in book.cells if c.cell_type == "code" and "assert" in c.source]
     assert checks and text.count("check passed") == len(checks), text
+    _pictures_survive_export(book, path)
+
+
+def _pictures_survive_export(book, path):
+    """Each view's output carries its frame as a plain PNG beside the widget; exported to HTML as
+    JupyterLab saves a notebook (no widget state), the page holds that picture itself, no script
+    or network needed."""
+    import base64
+    import io
+    import re
+
+    from nbconvert import HTMLExporter
+    from PIL import Image
+
+    # (jupyter_rfb also displays a hidden widget of its own once, its RFBOutputContext.)
+    widgets = [o for c in book.cells if c.cell_type == "code" for o in c.outputs
+               if "application/vnd.jupyter.widget-view+json" in o.get("data", {})
+               and not o["data"].get("text/plain", "").startswith("RFBOutputContext")]
+    views = [o for o in widgets if "image/png" in o["data"]]
+    if path.stem.endswith("benchmark"):
+        return  # its outputs are plots, not views
+    assert views and len(views) == len(widgets), f"{path.name}: a view's output carries no PNG"
+    shown = [np.asarray(Image.open(io.BytesIO(base64.b64decode(o["data"]["image/png"])))) for o in views]
+    assert all(p.shape[:2] == (90, 160) and p.std() > 5 for p in shown)  # the frame, not a blank
+    book.metadata.pop("widgets", None)
+    page, _ = HTMLExporter().from_notebook_node(book)
+    found = {b for b in re.findall(r"data:image/png;base64,([A-Za-z0-9+/=]+)", page)}
+    assert all(o["data"]["image/png"] in found for o in views), f"{path.name}: a view's PNG is not in the page"
 
 
 def test_jupyter_saves_the_checkout_s_notebooks_without_outputs(tmp_path):
@@ -225,30 +253,23 @@ def test_jupyter_saves_the_checkout_s_notebooks_without_outputs(tmp_path):
     notebooks' page says (--config): a notebook of docs/notebooks is written without its outputs (the committed form,
     test_committed_without_outputs), one elsewhere as it is."""
     import shutil
-    import socket
     import subprocess
     import sys
-    import time
     import urllib.request
 
     root = Path(__file__).resolve().parents[1]
     shutil.copy(root / "jupyter_server_config.py", tmp_path)
     (tmp_path / "docs" / "notebooks").mkdir(parents=True)
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    from servers import free_port, wait_for
+
+    port = free_port()
     jupyter = Path(sys.executable).parent / "jupyter"
     proc = subprocess.Popen([str(jupyter), "server", "--config=jupyter_server_config.py", "--no-browser", f"--port={port}", "--ip=127.0.0.1",
                              "--IdentityProvider.token=t", f"--ServerApp.root_dir={tmp_path}", "--allow-root"],
                             cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     base = f"http://127.0.0.1:{port}/api"
     try:
-        for _ in range(120):
-            try:
-                urllib.request.urlopen(f"{base}/status?token=t", timeout=2)
-                break
-            except OSError:
-                time.sleep(0.25)
+        assert wait_for(f"{base}/status?token=t", 30), "the Jupyter server did not start"
         cell = {"cell_type": "code", "source": "1 + 1", "metadata": {}, "execution_count": 3,
                 "outputs": [{"output_type": "execute_result", "execution_count": 3, "metadata": {},
                              "data": {"text/plain": "2"}}]}
@@ -265,3 +286,37 @@ def test_jupyter_saves_the_checkout_s_notebooks_without_outputs(tmp_path):
     other = json.loads((tmp_path / "elsewhere.ipynb").read_text())["cells"][0]
     assert mine["outputs"] == [] and mine["execution_count"] is None and "".join(mine["source"]) == "1 + 1"
     assert other["outputs"] and other["execution_count"] == 3
+
+
+def test_a_student_s_own_copy(tmp_path, kernel_name, monkeypatch):
+    """`lesson-app notebooks DIR`: every notebook copied (the benchmark's results with them), a
+    second run keeps what the student changed, the checkout's folder is refused, JupyterLab is
+    opened on this interpreter (as root with --allow-root); and a copy runs from there."""
+    import subprocess
+
+    import nbclient
+    import nbformat
+
+    from lesson_app.notebooks_command import lab_command
+
+    dest = tmp_path / "mine"
+    run = lambda *a: subprocess.run([sys.executable, "-m", "lesson_app", "notebooks", *a, "--no-open"],
+                                    capture_output=True, text=True, timeout=120)
+    p = run(str(dest))
+    assert p.returncode == 0 and f"{len(NOTEBOOKS)} notebooks copied" in p.stdout, p.stderr
+    assert [q.read_bytes() for q in sorted(dest.glob("*.ipynb"))] == [q.read_bytes() for q in NOTEBOOKS]
+    assert (dest / "bench" / "results.json").read_bytes() == (ROOT / "docs" / "bench" / "results.json").read_bytes()
+    (dest / "02_pcf.ipynb").write_text("mine")
+    p = run(str(dest))
+    assert p.returncode == 0 and (dest / "02_pcf.ipynb").read_text() == "mine" and "kept" in p.stdout
+    p = run(str(ROOT / "docs" / "notebooks"))
+    assert p.returncode == 2 and "of your own" in p.stderr and len(p.stderr.splitlines()) == 1
+    assert lab_command(dest, euid=0)[-1] == "--allow-root" and "--allow-root" not in lab_command(dest, euid=1000)
+    assert lab_command(dest, euid=1000)[:3] == [sys.executable, "-m", "jupyterlab"]
+    # The benchmark's notebook reads its results beside the copy.
+    monkeypatch.setenv("JUPYTER_PATH", kernel_name)
+    monkeypatch.setenv("MPLBACKEND", "agg")
+    book = nbformat.read(dest / "13_benchmark.ipynb", as_version=4)
+    nbclient.NotebookClient(book, kernel_name="lesson_app_test", timeout=120,
+                            resources={"metadata": {"path": str(dest)}}).execute()
+    assert not [o for c in book.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]

@@ -20,10 +20,11 @@ two differ by more than SWIM_V."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 import numpy as np
+
+from lesson_app.scene.transforms import orbit
 
 SWIM_V = 0.1  # a change of V a viewer sees flicker
 FRAMES = 6  # frames of each motion: a quantised fit changes at some of them only
@@ -34,18 +35,6 @@ MOTIONS = {"orbit 1 deg": ("orbit", 1.0), "orbit 3 deg": ("orbit", 3.0),
 # The scenes measured: the default (a dancing robot and a pole under a key light, seen from a
 # camera whose view the frusta are cut to) and a blocker near the light.
 SCENES = ("default", "near_light")
-
-
-def orbit(camera, degrees: float):
-    """The camera turned about its target, about its up axis, by `degrees`."""
-    up = np.asarray(camera.up, np.float64)
-    up = up / np.linalg.norm(up)
-    a = math.radians(degrees)
-    offset = np.asarray(camera.position, np.float64) - np.asarray(camera.target, np.float64)
-    # Rodrigues' rotation of the offset about `up`.
-    rotated = (offset * math.cos(a) + np.cross(up, offset) * math.sin(a)
-               + up * np.dot(up, offset) * (1 - math.cos(a)))
-    return replace(camera, position=np.asarray(camera.target, np.float64) + rotated)
 
 
 def swim(job, gpu, degrees: float, frames: int = FRAMES) -> dict:

@@ -24,6 +24,7 @@ def run(args) -> list:
     from lesson_app.figures import style
     from lesson_app.figures.frames import FigureContext
     from lesson_app.figures.registry import FIGURES
+    from lesson_app.progress import Progress
     from lesson_app.resources import display_path
 
     entries = list(FIGURES)
@@ -46,11 +47,13 @@ def run(args) -> list:
 
     ctx = FigureContext(quick=args.quick)
     made = []
-    for entry in entries:
-        figure = entry.make(ctx)
-        path = folder / f"{entry.name}.png"
-        style.save(figure.figure, path, quick=args.quick)
-        made.append((entry, figure, path))
+    with Progress(len(entries), "figures") as progress:
+        for entry in entries:
+            figure = entry.make(ctx)
+            path = folder / f"{entry.name}.png"
+            style.save(figure.figure, path, quick=args.quick)
+            made.append((entry, figure, path))
+            progress.step(entry.name)
     index = folder / "index.md"
     index.write_text(_index(made, headless.shared_gpu().renderer, args.quick), encoding="utf-8")
     print(f"wrote {len(made) + 1} files to {display_path(folder)}")

@@ -8,6 +8,7 @@ rendered in the kernel, by the same Renderer as `lesson-app render`, on the head
 
 from __future__ import annotations
 
+import base64
 import html
 import io
 from functools import lru_cache
@@ -251,7 +252,16 @@ class StepView:
 
     # -- display and life -----------------------------------------------------------------------
     def _repr_mimebundle_(self, **kw):
-        return self.widget._repr_mimebundle_(**kw)
+        """The widget, and beside it the frame as a plain PNG: a saved notebook exported to HTML,
+        GitHub's viewer and nbviewer have no kernel and often no widget scripts (no network),
+        and show this picture instead."""
+        bundle = self.widget._repr_mimebundle_(**kw)
+        data = bundle[0] if isinstance(bundle, tuple) else bundle
+        if data is not None:
+            data = dict(data)
+            data["image/png"] = base64.b64encode(png_bytes(self.live.image)).decode("ascii")
+            bundle = (data, *bundle[1:]) if isinstance(bundle, tuple) else data
+        return bundle
 
     def close(self) -> None:
         """Free the renderers' GL objects and close the widgets (a cell run again, or the kernel

@@ -2,6 +2,9 @@
 reads in the order it is applied (`scale @ rotate @ translate @ parent`) and a matrix goes to GL
 as its bytes (GL reads them column-major, which is the transpose that column vectors expect)."""
 
+import math
+from dataclasses import replace
+
 import numpy as np
 from pyrr import matrix44
 
@@ -34,3 +37,14 @@ def apply(points: np.ndarray, m: np.ndarray) -> np.ndarray:
     p = np.c_[points, np.ones(len(points))] @ m
     return p[:, :3] / p[:, 3:4]
 
+
+def orbit(camera, degrees: float):
+    """The camera turned about its target, about its up axis, by `degrees`."""
+    up = np.asarray(camera.up, np.float64)
+    up = up / np.linalg.norm(up)
+    a = math.radians(degrees)
+    offset = np.asarray(camera.position, np.float64) - np.asarray(camera.target, np.float64)
+    # Rodrigues' rotation of the offset about `up`.
+    rotated = (offset * math.cos(a) + np.cross(up, offset) * math.sin(a)
+               + up * np.dot(up, offset) * (1 - math.cos(a)))
+    return replace(camera, position=np.asarray(camera.target, np.float64) + rotated)
