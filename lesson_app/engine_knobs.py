@@ -30,8 +30,9 @@ ENGINE_KNOBS = {
     "show_split": EngineKnob("bool", reader="passes/compose.py"),
     "soft_resolution": EngineKnob("enum", ("full", "half", "quarter"), "passes/light.py (a soft light's V at every pixel or one of each block)"),
     "rest_share": EngineKnob("float", reader="renderer.py (the split's dim lights merged, lights/light_groups.py)"),
-    "max_lights": EngineKnob("int", reader="renderer.py (the most lights shadowed on their own)"),
+    "max_lights": EngineKnob("int", reader="renderer.py (the most lights a large split is sized to)"),
     "merge_error": EngineKnob("float", reader="renderer.py (how coarsely the rest is merged)"),
+    "cut_error": EngineKnob("float", reader="renderer.py (the split's wide bright lights cut, lights/light_groups.py)"),
     "light_budget": EngineKnob("bool", reader="renderer.py (each light's map size and M, lights/budget.py)"),
 }
 

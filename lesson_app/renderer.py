@@ -299,26 +299,27 @@ class Renderer:
             return self.brightest_lights([self.effective_light(l) for l in self.scene.direct_lights()])
         with self.gpu.timer.measure("split", frame.ms):
             env_light, env, split, cached = self.environment()
-            groups = self.light_groups(split)
+            groups = self.light_groups(split, env)
         frame.ran.append((Pass("split", "split", ("environment",), ("area_lights",)),
                           "cached" if cached else "ran",
                           f"{len(split.lights)} lights from {env.name}, t = {split.threshold}"
                           + (" (cached)" if cached is True else
                              f" (read from the disk cache, {split_store.folder()})" if cached == "disk" else "")
-                          + (f": {groups.describe()}" if groups.merged else "")))
+                          + (f": {groups.describe()}" if groups.merged or groups.cut[0] else "")))
         frame.environment = (env_light, env, split)
         frame.light_groups = groups
         return self.brightest_lights([self.effective_light(l) for l in area_lights(env_light, groups.lights)])
 
-    def light_groups(self, split) -> LightGroups:
-        """The split's lights sized by energy where the step has the `rest_share` knob
-        (lights/light_groups.py), else every light of the split on its own."""
+    def light_groups(self, split, env) -> LightGroups:
+        """The split's lights sized by what they buy where the step has the knobs
+        (lights/light_groups.py: `rest_share` and its kin merge the dim ones, `cut_error` cuts
+        the wide bright ones), else every light of the split on its own."""
         v = self.knobs.values
         key = (float(v.get("rest_share", 0.0)), int(v.get("max_lights", len(split.lights))),
-               float(v.get("merge_error", 0.0)))
+               float(v.get("merge_error", 0.0)), float(v.get("cut_error", 0.0)))
         kept = self._groups
         if kept is None or kept[0] is not split or kept[1] != key:  # once per split and knobs
-            kept = self._groups = (split, key, group(split, *key))
+            kept = self._groups = (split, key, group(split, *key, env=env))
         return kept[2]
 
     @property

@@ -21,6 +21,22 @@ def gpu():
     assert g.ctx.error == "GL_NO_ERROR"
 
 
+@pytest.fixture(scope="session")
+def quick_accuracy(tmp_path_factory):
+    """One `lesson-app accuracy --quick` run of the whole table, shared by the tests of its
+    bounds (test_accuracy.py) and of its targets (test_accuracy_targets.py): (folder, results)."""
+    import json
+    import time
+
+    from lesson_app import cli
+
+    out = tmp_path_factory.mktemp("accuracy")
+    start = time.perf_counter()
+    assert cli.main(["accuracy", "--quick", "--out", str(out)]) == 0
+    print(f"accuracy --quick: {time.perf_counter() - start:.1f} s")
+    return out, json.loads((out / "results.json").read_text())
+
+
 def read_texture(tex, components=1) -> np.ndarray:
     """A float texture as (h, w) or (h, w, c), row 0 at v = 0 (GL's order); a texture array
     as (layers, h, w, c), or its one layer as (h, w, c)."""

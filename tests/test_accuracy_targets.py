@@ -8,40 +8,30 @@ import json
 
 import pytest
 
-from lesson_app import cli
 from lesson_app.accuracy import cases
 from lesson_app.steps import get_step
 from test_accuracy import BOUNDS
 
 # (scene, case, figure): (measured at the quick size, why it misses the target)
 _CSM_LEAK = "CSM's truncated series leaks where the receiver lies just behind its blocker across the filter"
-_PCSS_SEARCH = "PCSS's 6 x 6 blocker search and 12 x 12 filter undersample a close or thin blocker's penumbra"
 _MOMENTS = ("the blocker depth from four moments, the lit share placed at the receiver: too deep where "
             "lit texels lie behind it, and no estimate tried was better on every scene (docs/soft_shadows.md)")
-_ENV_MESH = "the split's soft lights at the step's budget leak under a mesh's thin parts"
 KNOWN = {
-    ("gap_0p5", "pcss", "shadow_rmse"): (0.1374, _PCSS_SEARCH),
-    ("gap_1", "pcss", "shadow_rmse"): (0.1027, _PCSS_SEARCH),
+    ("gap_0p5", "pcss", "shadow_rmse"): (0.1045, "the exact test's texel staircase along a contact's penumbra, far narrower than a texel: 0.105 with 8 x 8 and 16 x 16 samples or 12 x 12 and 24 x 24"),
     ("grazing_2", "csm", "leak"): (0.2706, _CSM_LEAK),
-    ("grazing_2", "pcss", "shadow_rmse"): (0.1102, _PCSS_SEARCH),
-    ("grazing_2", "moment_soft", "shadow_rmse"): (0.1348, "at the quick size only, against PCSS's 0.110 there (at 192 x 144: 0.105 against 0.128)"),
+    ("grazing_2", "moment_soft", "shadow_rmse"): (0.1348, _MOMENTS),
+    ("gap_5", "moment_soft", "shadow_rmse"): (0.0497, _MOMENTS),
     ("grazing_5", "csm", "leak"): (0.1749, _CSM_LEAK),
     ("grazing_5", "moment_soft", "shadow_rmse"): (0.0618, _MOMENTS),
     ("grazing_10", "csm", "leak"): (0.2476, _CSM_LEAK),
     ("grazing_10", "moment_soft", "shadow_rmse"): (0.0869, _MOMENTS),
     ("near_light", "moment_soft", "shadow_rmse"): (0.0619, _MOMENTS),
-    ("deep_range", "pcss", "leak"): (1.0000, "blockers next to a large light: PCSS's search region, cut at the near plane, misses them all"),
-    ("deep_range", "pcss", "shadow_rmse"): (0.8836, "as its leak on deep_range"),
+    ("deep_range", "moment_soft", "shadow_rmse"): (0.7489, "the two spheres near the light, a quarter of the map, cast dark discs where the truth is lit (mean V lit 0.83): their blocker depth from the moments of a search region as wide as the map is placed near the receiver, and their penumbra comes out a few texels wide"),
     ("thin", "filter_size", "leak"): (0.2381, "the plate's umbra is a sliver a texel or two wide under its rim, and the 3 x 3 contact test's footprint there moves with the texel grid: 17.9 to 24.8 % over the fits and sizes tried"),
     ("thin", "csm+contact", "leak"): (0.2923, "the contact preset's 32 terms do not resolve a 0.7 % plate's gap"),
-    ("thin", "pcss", "shadow_rmse"): (0.1687, _PCSS_SEARCH),
     ("thin", "moment_soft", "shadow_rmse"): (0.2672, _MOMENTS),
-    ("spot", "env_shadows", "shadow_rmse"): (0.1258, _ENV_MESH),
-    ("spot", "env_shadows", "leak"): (0.1277, _ENV_MESH),
     ("spot", "moment_soft", "shadow_rmse"): (0.1035, _MOMENTS),
     ("teapot", "csm", "leak"): (0.1189, _CSM_LEAK + " (the spout and handle against the body)"),
-    ("teapot", "env_shadows", "shadow_rmse"): (0.1269, _ENV_MESH),
-    ("teapot", "env_shadows", "leak"): (0.2843, _ENV_MESH),
 }
 
 
@@ -66,10 +56,8 @@ def _param(key):
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("targets")
-    assert cli.main(["accuracy", "--quick", "--out", str(out)]) == 0
-    return json.loads((out / "results.json").read_text())
+def quick(quick_accuracy):
+    return quick_accuracy[1]
 
 
 @pytest.mark.parametrize("scene, case, figure", [_param(k) for k in declared_cases()])

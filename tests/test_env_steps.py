@@ -58,7 +58,9 @@ def test_furnace(gpu, tmp_path, step):
     rho = 0.6
     scene = tmp_path / "lone.toml"
     scene.write_text(LONE.format(rho=rho, casts="false"))
-    sets = ["threshold=0.1"] + (SMALL if step == "env_shadows" else [])
+    # The split's own lights (rest_share 0, cut_error 0): its 312 lights sized to step 6's 30
+    # become wide caps whose horizon clipping is another 1.2 % off.
+    sets = ["threshold=0.1"] + (SMALL + ["rest_share=0", "cut_error=0"] if step == "env_shadows" else [])
     r = headless.render(headless.Job.make(step, str(scene), (160, 120), 0.0, sets, env="white"))
     up = r.outputs["A"] > 0
     assert up.sum() > 5000
@@ -140,7 +142,7 @@ def test_memory_does_not_grow_with_the_light_count(gpu):
         for count in (8, 64):
             t = _threshold_for(env, count)
             job = headless.Job.make("env_shadows", "default", (64, 48), 0.7,
-                                    [*SMALL, f"threshold={t:.6f}", f"light_budget={budget}", "rest_share=0"],
+                                    [*SMALL, f"threshold={t:.6f}", f"light_budget={budget}", "rest_share=0", "cut_error=0"],
                                     env="sky")  # every light of the split on its own
             r = headless.render(job)
             counts.append(len(r.frame.lights))

@@ -20,6 +20,7 @@ from lesson_app.figures.frames import FigureContext
 from lesson_app.figures.pcf_probe import pcf_visibility
 from lesson_app.gpu.shaders import ShaderLoader
 from lesson_app.lights.envmap import LUMINANCE, cube_cross, load_env
+from lesson_app.lights.light_groups import group as group_lights
 from lesson_app.lights.split import split_env
 from lesson_app.reference import fourier
 from lesson_app.resources import glsl_dir
@@ -230,8 +231,11 @@ def test_environment_sum_adds_up_to_the_frame(made):
     frame, surface, lights, alone = d["frame"], d["surface"], d["lights"], d["alone"]
     threshold = d["split"].threshold
     assert threshold == get_step("env_shadows").knob_values()["threshold"]
-    assert len(alone) == len(lights) == len(split_env(load_env(environment_sum.MAP),
-                                                      threshold).lights)
+    # Every light the frame shades: the split's, its wide bright ones cut (lights/light_groups.py).
+    env, k = load_env(environment_sum.MAP), get_step("env_shadows").knob_values()
+    shaded = group_lights(split_env(env, threshold), k["rest_share"], k["max_lights"],
+                          k["merge_error"], k["cut_error"], env)
+    assert shaded.cut[0] > 0 and len(alone) == len(lights) == len(shaded.lights)
     assert len(lights) > environment_sum.SHOWN
     assert d["shaded"] == [[light.name] for light in lights]  # each frame shaded one light
     full = frame.outputs["rgb"] * surface[..., None]

@@ -337,7 +337,10 @@ def test_extreme_maps(gpu, tmp_path, step, kind):
     float32, from 1e-6 to 1e6 on top of each other), V stays in [0, 1]."""
     faces = _one_texel_sun() if kind == "one-texel sun" else _decades()
     env_file = _cube_file(tmp_path, faces, "map.exr")
-    r = render(step, env_scene(tmp_path), SMALL if step == "env_shadows" else [], env=env_file)
+    # The split's lights as it made them (cut_error 0): the cut's pieces are other caps, whose
+    # energy tests/test_light_groups.py checks.
+    sets = SMALL + ["cut_error=0"] if step == "env_shadows" else []
+    r = render(step, env_scene(tmp_path), sets, env=env_file)
     bounded(r)
     env, split = r.frame.environment[1], r.frame.environment[2]
     lights = np.sum([a.energy for a in split.lights], axis=0)

@@ -36,15 +36,17 @@ def test_the_default_split_keeps_the_map_s_energy(path):
 @pytest.mark.parametrize("path", MAPS, ids=lambda p: p.stem)
 def test_step6_on_a_real_map_is_close_to_its_truth(gpu, path):
     """Shadow RMSE of V against the map's own ray-cast truth, where the shadow is (the accuracy
-    tool's figure), at most 0.05 with the split sized (lights/light_groups.py) as by default:
-    0.046 and 0.045 at 192 x 144 (docs/environment.md); far fewer lights shaded than split."""
+    tool's figure, against a truth of as many directions: at 128 the truth itself is 0.02 to 0.04
+    off), at most 0.05 with the split sized (lights/light_groups.py) as by default; far fewer
+    lights shaded than split."""
     from lesson_app.accuracy import metrics
+    from lesson_app.accuracy.measure import ENV_DIRECTIONS
     from lesson_app.reference.truth import reference
 
     job = headless.Job.make("env_shadows", "teapot", (96, 72), 0.0, [], env=str(path))
     result = headless.render(job)
     v = result.outputs["V"]
-    truth = reference(job, gpu, samples=128)
+    truth = reference(job, gpu, samples=ENV_DIRECTIONS)
     f = metrics.case_metrics(v, truth["V"], truth["A"], truth["E"])
     assert f["shadow_pixels"] > 200 and f["shadow_rmse"] <= 0.05, f
     split = result.frame.environment[2]

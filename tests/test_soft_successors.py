@@ -103,7 +103,10 @@ def _receiver_plane(frame, light, P, N, d):
 
 
 def test_pcss_blocker_average_against_numpy(gpu):
-    result, job, debug = render("pcss", "contact", ["shadow_map_size=256"])
+    """The blocker search (glsl/11_pcss/visibility.frag blockers()) on a grid: n_s x n_s samples
+    over the box of 2 r texels, each for 1 / n_s^2 of its area, and the point's own 3 x 3 texels,
+    each for one texel; the blockers those in front of the receiver's plane."""
+    result, job, debug = render("pcss", "contact", ["shadow_map_size=256", "sampling=grid"])
     k = job.knobs
     frame = result.frame
     seen, texel, d, zmap, uv = light_samples(frame, "key", k["slope_bias"], k["depth_bias"], 0.0)
@@ -117,11 +120,14 @@ def test_pcss_blocker_average_against_numpy(gpu):
     assert len(has) > 300
     idx = has[:: max(len(has) // 200, 1)]
     cells = (np.stack(np.meshgrid(np.arange(ns), np.arange(ns)), -1).reshape(-1, 2) + 0.5) / ns
+    around = np.stack(np.meshgrid(np.arange(-1, 2), np.arange(-1, 2)), -1).reshape(-1, 2)
     checked = 0
     for pix in idx:
         # The search box's half height: its width's, in texels of the window's height.
         r = np.array([rx[pix], min(rx[pix] * fr.half_extent[0] / fr.half_extent[1], n)])
-        p = uv[pix] * n + (cells - 0.5) * (2 * r + 1)
+        area = 4 * r[0] * r[1]
+        p = np.r_[uv[pix] * n + (cells - 0.5) * (2 * r), np.floor(uv[pix] * n) + 0.5 + around]
+        w = np.r_[np.full(ns * ns, area / ns ** 2), np.ones(9)]
         if (np.abs(p - np.round(p)) < 1e-3).any():
             continue  # float32 may floor a sample on a texel's edge into its neighbour
         t = np.floor(p).astype(int)
@@ -133,8 +139,9 @@ def test_pcss_blocker_average_against_numpy(gpu):
         if (np.abs(z - plane) < 1e-4).any():
             continue  # a tie float32 may decide the other way
         blocker = (z >= 0) & (z < plane)  # outside the map or no caster: no blocker
-        assert blocker.mean() == pytest.approx(share_gpu[pix], abs=1e-6)
-        z_avg = min(z[blocker].mean(), d[pix]) if blocker.any() else 0.0
+        # One layer here (the contact's blockers lie within 4 times each other's distance).
+        assert (w * blocker).sum() / w.sum() == pytest.approx(share_gpu[pix], rel=1e-4, abs=1e-7)
+        z_avg = min((w * z)[blocker].sum() / w[blocker].sum(), d[pix]) if blocker.any() else 0.0
         assert z_gpu[pix] == pytest.approx(z_avg, abs=1e-4)
         checked += 1
     assert checked > 100
@@ -144,7 +151,7 @@ def test_pcss_blocker_average_against_numpy(gpu):
     naive = []
     for pix in clear:
         r = np.array([rx[pix], min(rx[pix] * fr.half_extent[0] / fr.half_extent[1], n)])
-        t = np.floor(uv[pix] * n + (cells - 0.5) * (2 * r + 1)).astype(int)
+        t = np.floor(uv[pix] * n + (cells - 0.5) * (2 * r)).astype(int)
         inside = ((t >= 0) & (t < n)).all(1)
         z = zmap[t[inside, 1], t[inside, 0]]
         naive.append(((z < 1.0) & (z < d[pix])).any())
@@ -344,7 +351,7 @@ def test_soft_bench_group_quick(tmp_path):
     # and their uint32 table; moment soft one layer and its table; PCSS the depth map alone.
     assert rows["step 4 (CSM, M = 16)"]["bytes_per_texel"]["total"] == 4 + 2 * 17 * 16
     assert rows["moment soft (4MSM)"]["bytes_per_texel"]["total"] == 4 + 2 * 16
-    assert rows["PCSS 6x6 / 12x12"]["bytes_per_texel"]["total"] == 4
+    assert rows["PCSS 8x8 / 16x16"]["bytes_per_texel"]["total"] == 4
     # PCSS's cost grows with its samples: 1280 lookups a pixel against 25 (a ratio, one run).
     few, many = (rows[m]["pass_ms"]["visibility"] for m in ("PCSS 3x3 / 4x4", "PCSS 16x16 / 32x32"))
     assert many > 3 * few, (few, many)

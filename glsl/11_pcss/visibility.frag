@@ -26,7 +26,7 @@ float jitter(int index) {
 vec2 sample_at(vec2 uv, vec2 r, int i, int j, int n) {
     vec2 cell = vec2(i, j) + ((u_sampling == SAMPLING_JITTERED)
                               ? vec2(jitter(2 * (j * n + i)), jitter(2 * (j * n + i) + 1)) : vec2(0.5));
-    return uv * vec2(textureSize(u_shadow_map, 0)) + (cell / float(n) - 0.5) * (2.0 * r + 1.0);
+    return uv * vec2(textureSize(u_shadow_map, 0)) + (cell / float(n) - 0.5) * (2.0 * r);
 }
 
 // The depth at a texel position, or -1 where no caster was drawn: outside the map (the frustum
@@ -61,34 +61,73 @@ float receiver_at(vec2 texel) {
     return ((z.y > 0.0) ? z.x : g_own_depth) - g_bias;
 }
 
-// 1. The blocker search: the share of samples in front of the receiver's plane, and their mean
-// depth times that share, (L, L z_avg).
-vec2 blockers(vec2 uv, vec2 r) {
-    int n = u_search_samples;
-    float count = 0.0, sum = 0.0;
-    for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-            vec2 p = sample_at(uv, r, i, j, n);
-            float z = depth_at(p);
-            if (z >= 0.0 && z < receiver_at(p)) {
-                count += 1.0;
-                sum += z;
-            }
-        }
-    return vec2(count, sum) / float(n * n);
+// 1. The blocker search: the share of samples in front of the receiver's plane whose depth is
+// in [lo, hi), and their mean depth times that share, (L, L z_avg); and the nearest and
+// farthest such depth.
+struct Blockers { float share, sum, nearest, farthest; };
+
+void add_blocker(inout Blockers b, vec2 p, float weight, float lo, float hi) {
+    float z = depth_at(p);
+    if (z >= lo && z < hi && z < receiver_at(p)) {
+        b.share += weight;
+        b.sum += weight * z;
+        b.nearest = min(b.nearest, z);
+        b.farthest = max(b.farthest, z);
+    }
 }
 
-// 3. PCF over the box: the share of samples the binary test of slide 2.3.1 finds lit.
-float filtered_test(vec2 uv, vec2 r) {
+// The n x n samples over the region, each standing for 1 / n^2 of it, and the 3 x 3 texels
+// about the point, each standing for its own texel: a blocker just in front of its receiver
+// shadows a few texels about it, which samples spread over a region sized for blockers at the
+// near plane can all miss (a light far wider than the map's near plane: the region is the
+// whole map).
+Blockers blockers(vec2 uv, vec2 r, float lo, float hi) {
+    int n = u_search_samples;
+    Blockers b = Blockers(0.0, 0.0, 1.0, 0.0);
+    float area = 4.0 * max(r.x * r.y, 0.0), sample_weight = area / float(n * n);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+            add_blocker(b, sample_at(uv, r, i, j, n), sample_weight, lo, hi);
+    vec2 centre = floor(uv * vec2(textureSize(u_shadow_map, 0))) + 0.5;
+    for (int j = -1; j <= 1; ++j)
+        for (int i = -1; i <= 1; ++i)
+            add_blocker(b, centre + vec2(i, j), 1.0, lo, hi);
+    float total = area + 9.0;
+    b.share /= total;
+    b.sum /= total;
+    return b;
+}
+
+// 3. PCF over the box: the share of samples the binary test of slide 2.3.1 finds lit, counting
+// as blockers only those whose depth is in [lo, hi).
+float filtered_test(vec2 uv, vec2 r, float lo, float hi) {
     int n = u_pcf_samples;
     float lit = 0.0;
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
             vec2 p = sample_at(uv, r, i, j, n);
             float z = depth_at(p);
-            lit += (z < 0.0) ? 1.0 : shadow_test(receiver_at(p), z);
+            lit += (z < lo || z >= hi) ? 1.0 : shadow_test(receiver_at(p), z);
         }
     return lit / float(n * n);
+}
+
+// The distance from the light of normalised depth z.
+float light_distance(float z) {
+    return u_light_near + (u_light_far - u_light_near) * z;
+}
+
+// Blockers whose distances from the light differ by more than this factor are two layers.
+const float LAYER_RATIO = 4.0;
+
+// Stages 2 and 3 for the blockers in [lo, hi): their z_avg, the penumbra it gives, PCF over it.
+float layer_visibility(Surface s, ShadowCoord c, Blockers b, float lo, float hi, ivec2 size) {
+    // A blocker lies in front of its receiver: z_avg in [0, d].
+    float z_avg = clamp(b.sum / b.share, 0.0, c.d);
+    // 2. The penumbra's half size in texels; samples beyond the map read as lit.
+    vec2 penumbra = penumbra_region(s, z_avg, size);
+    g_debug = vec4(z_avg, b.share, g_debug.z, penumbra.x);
+    return filtered_test(c.uv, penumbra, lo, hi);
 }
 
 float visibility(Surface s) {
@@ -100,18 +139,22 @@ float visibility(Surface s) {
     set_receiver(s, c);
     ivec2 size = textureSize(u_shadow_map, 0);
     vec2 search = search_region(s, size);
-    vec2 b = blockers(c.uv, search);
-    if (b.x == 0.0) {  // no blocker among the samples: lit
-        g_debug = vec4(0.0, 0.0, search.x, 0.0);
-        return 1.0;
-    }
-    // A blocker lies in front of its receiver: z_avg in [0, d].
-    float z_avg = clamp(b.y / b.x, 0.0, c.d);
-    // 2. The penumbra's half size in texels; samples beyond the map read as lit.
-    vec2 penumbra = penumbra_region(s, z_avg, size);
-    float v = filtered_test(c.uv, penumbra);
-    g_debug = vec4(z_avg, b.x, search.x, penumbra.x);
-    return v;
+    Blockers b = blockers(c.uv, search, 0.0, 2.0);
+    g_debug = vec4(0.0, 0.0, search.x, 0.0);
+    if (b.share == 0.0) return 1.0;  // no blocker among the samples: lit
+    // One average depth stands for every blocker found: where they lie in two layers far apart
+    // (small casters near a large light above a caster near its receiver), their mean is neither's
+    // depth, and the penumbra it gives is far too wide for the near receiver's caster: its umbra
+    // is lit through. There each layer gets its own z_avg and filter, and the two visibilities
+    // multiply (their occlusions taken as independent), which is the one-layer method wherever
+    // the blockers found lie within LAYER_RATIO of each other.
+    float near_w = light_distance(b.nearest), far_w = light_distance(b.farthest);
+    if (far_w <= LAYER_RATIO * near_w) return layer_visibility(s, c, b, 0.0, 2.0, size);
+    float split = (sqrt(near_w * far_w) - u_light_near) / (u_light_far - u_light_near);
+    Blockers near = blockers(c.uv, search, 0.0, split), far = blockers(c.uv, search, split, 2.0);
+    float v_near = (near.share > 0.0) ? layer_visibility(s, c, near, 0.0, split, size) : 1.0;
+    float v_far = (far.share > 0.0) ? layer_visibility(s, c, far, split, 2.0, size) : 1.0;
+    return v_near * v_far;
 }
 
 #include "common/light_accumulate.glsl"

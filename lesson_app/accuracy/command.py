@@ -57,6 +57,7 @@ def run(args) -> dict:
     from lesson_app.bench.report import check_folder
     from lesson_app.bench.report import machine, write_files
     from lesson_app.errors import LessonError
+    from lesson_app.progress import Progress
     from lesson_app.steps import get_step
 
     started = time.perf_counter()
@@ -87,6 +88,8 @@ def run(args) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     results = []
     measured = {}  # (scene, case) -> figures: what a relative target compares with
+    swim_count = 0 if args.scenes else len(temporal.SCENES) * len(step_ids)
+    progress = Progress(len(jobs) + swim_count, "accuracy", lines=False)
     for (name, step_id), job in jobs.items():
         info = case_table.scene_info(name)
         t0 = time.perf_counter()
@@ -109,7 +112,8 @@ def run(args) -> dict:
                  f"shadow RMSE {report.number(figures['shadow_rmse'])}, {case['verdict']}")
         pictures.save_case(folder / picture, v, truth["V"], error, mask, title)
         results.append(case)
-        print(report.summary_line(case), flush=True)
+        progress.write(report.summary_line(case))
+        progress.step(f"{name} {step_id}")
 
     # Shadows that swim (accuracy/temporal.py): on the scenes whose frusta a camera move refits,
     # each step's change of V between frusta fitted before and after an orbit (the truth's is
@@ -124,9 +128,12 @@ def run(args) -> dict:
                          **{m: temporal.measure(kind, amount, job, gpu, truths, name)
                             for m, (kind, amount) in temporal.MOTIONS.items()}}
                 swimming.append(entry)
-                print(report.swim_line(entry), flush=True)
+                progress.write(report.swim_line(entry))
+                progress.step(f"{name} {step_id} swimming")
+    progress.close()
 
-    meta = {"size": list(size), "samples": samples, "time": config.time, "env": config.env,
+    meta = {"size": list(size), "samples": samples,
+            "environment_directions": max(samples, measure.ENV_DIRECTIONS), "time": config.time, "env": config.env,
             "quick": bool(args.quick), "scenes": scene_names, "steps": step_ids,
             "machine": about, "seconds": time.perf_counter() - started,
             "thresholds": {"umbra": metrics.UMBRA, "leak_v": metrics.LEAK_V, "lit_v": metrics.LIT_V}}

@@ -14,6 +14,11 @@ from lesson_app.scene.format import Scene, load_scene, with_environment
 from lesson_app.steps import get_step
 
 DEFAULT_ENV = "studio"  # the environment steps' map on a scene that has none
+# The environment's truth casts the same directions (drawn from the map) from every pixel: a
+# map is one light of many directions, and at few of them the truth is a few point lights' sum.
+# At 32 its shadow RMSE against 4096 directions is 0.14 on the meshes (96 x 72), more than any
+# step's error; at 1024, 0.018. So the environment's truth takes at least this many.
+ENV_DIRECTIONS = 1024
 
 
 @dataclass(frozen=True)
@@ -55,13 +60,18 @@ class Truths:
         self.gpu, self.samples = gpu, samples
         self._cache: dict = {}
 
+    def samples_for(self, job: headless.Job) -> int:
+        """Rays per pixel and light, or, under a map, directions (at least ENV_DIRECTIONS)."""
+        return max(self.samples, ENV_DIRECTIONS) if light_model(job)[0] == "environment" else self.samples
+
     def get(self, scene_name: str, job: headless.Job) -> tuple[dict, float | None]:
         """(truth outputs, seconds spent, None when it came from the cache)."""
-        key = (scene_name, light_model(job), job.size, job.time, self.samples)
+        samples = self.samples_for(job)
+        key = (scene_name, light_model(job), job.size, job.time, samples)
         if key in self._cache:
             return self._cache[key], None
         start = time.perf_counter()
-        out = reference(job, self.gpu, self.samples)
+        out = reference(job, self.gpu, samples)
         self._cache[key] = {k: out[k] for k in ("V", "A", "E")}
         return self._cache[key], time.perf_counter() - start
 

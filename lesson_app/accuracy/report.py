@@ -78,7 +78,8 @@ def markdown(meta: dict, cases: list[dict], swimming: list | None = None) -> str
         "# Accuracy on the hard scenes",
         "",
         f"Every step's V against the ray-cast truth (Embree, {meta['samples']} rays per pixel and "
-        f"light), {w} x {h} pixels, t = {meta['time']:g} s, each step at its defaults "
+        f"light; under a map, {meta.get('environment_directions', meta['samples'])} of its "
+        f"directions from every pixel), {w} x {h} pixels, t = {meta['time']:g} s, each step at its defaults "
         "(`csm+contact`: step 3 with its preset `contact`, the fix of its contact leak); "
         f"{meta['machine']['renderer']}, {meta['machine']['date']}. Figures over the pixels that "
         "receive light (seen, unshadowed irradiance > 0). **leak**: share of the true umbra "
@@ -168,7 +169,8 @@ def bounds(meta: dict, cases: list[dict], swimming: list | None = None) -> dict:
                      f"({MARGIN_ABS} + {MARGIN_REL:g} x the figure + {MARGIN_PIXELS} pixels of its "
                      f"region), capped short of the figure's worst; a figure at its worst is not "
                      f"held. Regenerate: {REGENERATE}",
-            "size": list(meta["size"]), "samples": meta["samples"], "time": meta["time"],
+            "size": list(meta["size"]), "samples": meta["samples"],
+            "environment_directions": meta.get("environment_directions"), "time": meta["time"],
             "renderer": meta["machine"]["renderer"], "cases": out,
             # Swimming held at today's share (accuracy/temporal.py), with the same margins.
             "temporal": {key: round(min(share + MARGIN_ABS / 10 + MARGIN_REL * share

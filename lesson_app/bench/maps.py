@@ -35,7 +35,9 @@ class Config:
     repeats: int = 3
 
 
-FULL = Config((640, 360), (192, 144), 3, 1, 128, SCENES)
+# The truth under a map casts the same directions from every pixel: at least as many as the
+# accuracy tool's (accuracy/measure.py ENV_DIRECTIONS; at 128 the truth itself is 0.036 off).
+FULL = Config((640, 360), (192, 144), 3, 1, 1024, SCENES)
 QUICK = Config((96, 54), (64, 48), 1, 1, 16, SCENES[:1], repeats=1)
 
 
@@ -71,14 +73,15 @@ def _prepare(name: str) -> dict:
                 os.environ.pop("LESSON_APP_CACHE", None)
             else:
                 os.environ["LESSON_APP_CACHE"] = before
-    g = group(split, float(k["rest_share"]), int(k["max_lights"]), float(k["merge_error"]))
+    g = group(split, float(k["rest_share"]), int(k["max_lights"]), float(k["merge_error"]),
+              float(k["cut_error"]), env)
     kept = np.sum([a.energy for a in g.lights + split.dark], axis=0)
     own, rest = g.shares()
     total = float(split.total_energy @ LUMINANCE)
     return {"map": Path(name).name if name != BUILTIN else f"built-in {name}",
             "convert_s": round(t1 - t0, 3) if name != BUILTIN else None, "split_s": round(t2 - t1, 3),
             "face": env.size, "split_face": split.face_size, "split_lights": len(split.lights),
-            "own": len(g.own), "own_share": own, "merged": len(g.merged), "merged_share": rest,
+            "own": len(g.own), "own_share": own, "cut": list(g.cut), "merged": len(g.merged), "merged_share": rest,
             "members": sum(len(m.members) for m in g.merged), "groups": g.describe(),
             "energy_error": float(np.abs(kept - split.total_energy).max() / max(float(split.total_energy.max()), 1e-300)),
             "lights_shaded": len(g.lights), "total_luminance": total}
@@ -143,19 +146,23 @@ def markdown(meta: dict, rows: list) -> str:
     lines = [f"Made by `{meta['command']}` on {m['renderer']} ({m['cpu_count']} CPUs, load "
              f"{m['load_average']}), {m['date']}: step 6 at its defaults; frame {w}x{h}, medians of "
              f"{meta['frames']} frames after {meta['warmup']}, {meta['repeats']} repeats in turns "
-             f"(clock: {rows[0]['clock']}); truth {meta['samples']} rays a pixel at {aw}x{ah}.", "",
+             f"(clock: {rows[0]['clock']}); truth {meta['samples']} of the map's directions from every "
+             f"pixel at {aw}x{ah}.", "",
              "| map | load (read, to cube) s | split s | split lights | shaded: own + merged (their shares) "
              "| energy kept | frame ms (range) | to built-in | "
              + " | ".join(f"{s} shadow RMSE" for s in scenes) + " |",
              "|---" * (8 + len(scenes)) + "|"]
     for r in rows:
         convert = "–" if r["convert_s"] is None else f"{r['convert_s']:.2f}"
+        cut = f" ({r['cut'][0]} cut into {r['cut'][1]})" if r.get("cut", [0])[0] else ""
         lines.append(
-            f"| {r['map']} | {convert} | {r['split_s']:.2f} | {r['split_lights']} | {r['own']} + {r['merged']} "
+            f"| {r['map']} | {convert} | {r['split_s']:.2f} | {r['split_lights']} | {r['own']}{cut} + {r['merged']} "
             f"({100 * r['own_share']:.1f} % + {100 * r['merged_share']:.1f} %) | {r['energy_error']:.0e} | "
             f"{r['frame_ms']:.0f} ({r['frame_ms_lo']:.0f}-{r['frame_ms_hi']:.0f}) | {r['to_builtin']:.1f}x | "
             + " | ".join(f"{r[s]['shadow_rmse']:.3f}" for s in scenes) + " |")
-    lines += ["", "Energy kept: the largest relative difference between the map's energy and the "
-              "lights' (own and merged) plus the split's black rectangles. Shadow RMSE: over the "
+    lines += ["", "Own: the lights shadowed each on its own, the split's wide bright ones cut into "
+              "several (lights/light_groups.py). Energy kept: the largest relative difference "
+              "between the map's energy and the lights' (own and merged) plus the split's black "
+              "rectangles. Shadow RMSE: over the "
               "shadow region (accuracy/metrics.py), against the map's own truth."]
     return "\n".join(lines) + "\n"

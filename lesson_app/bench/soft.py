@@ -15,8 +15,9 @@ from dataclasses import dataclass
 
 METHODS = (
     ("step 4 (CSM, M = 16)", "filter_size", ()),
+    # PCSS jittered, as its defaults are (steps/11_pcss.toml); the middle row is its defaults.
     ("PCSS 3x3 / 4x4", "pcss", ("search_samples=3", "pcf_samples=4")),
-    ("PCSS 6x6 / 12x12", "pcss", ("search_samples=6", "pcf_samples=12")),
+    ("PCSS 8x8 / 16x16", "pcss", ("search_samples=8", "pcf_samples=16")),
     ("PCSS 16x16 / 32x32", "pcss", ("search_samples=16", "pcf_samples=32")),
     ("moment soft (4MSM)", "moment_soft", ()),
 )

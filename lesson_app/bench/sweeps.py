@@ -269,12 +269,14 @@ def build(config: Config, env) -> Plan:
     add(Point("env_shadows-greedy", "env_shadows", _knobs("env_shadows", shadow_map_size=env_map,
                                                           threshold=t_default, splitter="greedy"),
               ENVIRONMENT, env_truth.key, "defaults", light_count(env, t_default), batch=ENVIRONMENT))
+    # Every light of the split as it made it, each on its own (rest_share 0, cut_error 0): the
+    # sweeps are of the split's light count, which the sizing of a large split and the cut of
+    # its wide bright lights (lights/light_groups.py) would change.
+    as_split = dict(rest_share=0.0, cut_error=0.0)
     for t, n in sorted(thresholds.items()):
         for splitter in axis("env_shadows", "splitter", 0):
-            # Every light of the split on its own (rest_share 0): the sweep is of the split's
-            # light count, which the sizing of a large split (lights/light_groups.py) would cut.
             knobs = _knobs("env_shadows", shadow_map_size=env_map, threshold=t, splitter=splitter,
-                           rest_share=0.0)
+                           **as_split)
             method = f"env_shadows-{splitter}"
             if n > config.max_lights:
                 plan.skipped.append((method, dict(knobs), f"{n} lights, over the budget of "
@@ -303,7 +305,7 @@ def build(config: Config, env) -> Plan:
         variants.append(dict(shadow_map_size=max(env_map // 2, 64), M=4, blocker_M=1))
         for v in variants:
             knobs = _knobs("env_shadows", **{"shadow_map_size": env_map, "threshold": t_few,
-                                            "splitter": "greedy", **v})
+                                            "splitter": "greedy", **as_split, **v})
             add(Point("env_shadows-greedy", "env_shadows", knobs, ENVIRONMENT, env_truth.key,
                       "cost", few, batch=ENVIRONMENT))
     # At the two smaller counts, V at every pixel: with the per-light budget (what the half
@@ -314,7 +316,8 @@ def build(config: Config, env) -> Plan:
         if t in count_thresholds[:2]:
             for method, budget in (("env_shadows-greedy", True), (f"env_shadows-greedy-{UNIFORM}", False)):
                 knobs = _knobs("env_shadows", shadow_map_size=env_map, threshold=t, splitter="greedy",
-                               soft_resolution="full", **({} if budget else {"light_budget": False}))
+                               soft_resolution="full", **as_split,
+                               **({} if budget else {"light_budget": False}))
                 add(Point(method, "env_shadows", knobs, ENVIRONMENT, env_truth.key, "threshold", n,
                           batch=ENVIRONMENT))
     # Brute force: N hard shadow maps along directions chosen from the map (each scheme; the

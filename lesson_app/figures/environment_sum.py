@@ -1,7 +1,8 @@
 """Slide 2.6: putting it together. A frame of step 6 (`env_shadows`: the default scene lit by the
 built-in map `studio`, whose three soft boxes give lights of clearly different sizes) is the sum
-of its area lights' soft shadows. Every light of the split is rendered alone by the same
-renderer, step, knobs and pose; the few that bring the most light to this frame are shown
+of its area lights' soft shadows. Every light the frame shades (the split's, its wide bright
+ones cut in two: lights/light_groups.py) is rendered alone by the same renderer, step, knobs
+and pose; the few that bring the most light to this frame are shown
 beside it, one by one, and all the others together.
 
 A light alone goes through exactly the passes it goes through among the others (its own

@@ -63,10 +63,12 @@ class EnvironmentCache:
         self._textures = {}
 
 
-def split_borders(split, size: int) -> np.ndarray:
-    """(6, n, n) with 1 on the texels along each rectangle's edge, for the split overlay."""
+def split_borders(split, size: int, lights: list | None = None) -> np.ndarray:
+    """(6, n, n) with 1 on the texels along each rectangle's edge, for the split overlay: the
+    split's lights, or `lights` (rectangles of its faces: the lights a frame draws, its wide
+    bright ones cut, lights/light_groups.py)."""
     mask = np.zeros((6, size, size), np.float32)
-    for light in split.lights:
+    for light in split.lights if lights is None else lights:
         x0, y0, x1, y1 = split.rect_on(light, size)
         m = mask[light.face]
         m[y0, x0:x1] = m[y1 - 1, x0:x1] = 1.0

@@ -3,11 +3,14 @@ each on its own, and the many that carry little are merged into a few large ligh
 
 Why: a real map's many small bright texels (windows, lamps, a sun's halo) become hundreds of
 the greedy split's lights (lights/split.py), most of them carrying a fraction of a per cent of
-the energy, each with its own shadow passes. Sorted by energy, the lights are kept one by one
-until the rest carries under `rest_share` of the map's energy (or `max_lights` are kept; a
-split of no more lights than that is drawn as it is); the rest is cut into groups by direction
-and each group becomes one distant area light. Nothing is lost or counted twice: a group's energy is the sum of its members', so the kept lights, the
-groups and the split's black rectangles still hold the map's energy.
+the energy, each with its own shadow passes. A split of no more than `max_lights` lights is drawn
+as it is. Of a larger one, sorted by energy, the lights are kept one by one until the rest
+carries under `rest_share` of the map's energy, at most half of `max_lights` of them; the rest
+is cut into groups by direction, at most as many as make `max_lights` lights in all, and each
+group becomes one distant area light. So a frame's shadowed lights, and with them its time,
+are bounded whatever the map: each costs a full-screen pass, and a smooth sky's hundreds would
+cost seconds. Nothing is lost or counted twice: a group's energy is the sum of its members',
+so the kept lights, the groups and the split's black rectangles still hold the map's energy.
 
 A group's light is a uniform cap (the shape every environment light is drawn as,
 lights/environment.py area_lights) that matches the group's first moment: a cap of half angle
@@ -23,16 +26,29 @@ wide light's penumbra estimate from one average blocker depth, and the surfaces 
 axis that its shadow map sees as their own blockers: a single 40-degree light on the cow has a
 shadow RMSE near 0.3 where a 20-degree one has 0.12). So the groups are cut until each one's
 share of the energy times tan(sigma), the weight the light budget gives a hard shadow's error
-(lights/budget.py), is at most `merge_error`: the dim scattered lights of a studio or a city at
-night fold into a handful of lights; a smooth sky that carries most of the energy in spread
-light keeps many (its shadow is many lights' sum, and no one cap draws it).
+(lights/budget.py), is at most `merge_error`, or until the count is reached: the dim scattered lights of a studio
+or a city at night fold into a handful of lights before that; a smooth sky that carries most of
+the energy in spread light reaches the count (its shadow is many lights' sum, and the fewer
+the caps, the wider each and the further its shadow from theirs).
 
 The cuts are a median cut of directions (Debevec 2005's idea, here on the lights instead of
 texels): the group of the largest weight is cut at its energy median across the axis along
-which its directions spread most."""
+which its directions spread most.
+
+The other end, a bright wide light (`cut_error`): the same weight, share times tan(sigma),
+says that a light carrying much of the energy over a wide cone is drawn badly by one soft
+shadow. Under the built-in `studio` map the split's two soft boxes carry 89 % of the light at
+21 and 36 degrees; their shadows lit the contact under a mesh (the teapot's round base, Spot's
+hooves) where the truth is dark: 20 to 27 % of the true umbra leaked. So a light of the split
+whose weight is over `cut_error` is cut in two at its texels' energy median (lights/split.py
+cut_light), and again, until none is: the halves are lights of the map like the split's (their
+energies add up to the light's), narrower and each with half the share. At 0.04 the two boxes
+become six lights, and the leak falls to 6 and 1 % (docs/environment.md)."""
 
 from __future__ import annotations
 
+import heapq
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -60,6 +76,7 @@ class LightGroups:
     split: object  # lights/split.py Split
     own: list  # [AreaLight]
     merged: list = field(default_factory=list)  # [MergedLight]
+    cut: tuple = (0, 0)  # (the split's wide bright lights cut, the lights they became)
 
     @property
     def lights(self) -> list:
@@ -77,7 +94,11 @@ class LightGroups:
     def describe(self) -> str:
         """One line for --explain and the panel: each group, its count and share of the energy."""
         own, rest = self.shares()
-        text = f"{len(self.own)} lights shadowed on their own ({100 * own:.1f} % of the energy)"
+        text = f"{len(self.own)} lights shadowed on their own ({100 * own:.1f} % of the energy"
+        if self.cut[0]:
+            text += (f"; {self.cut[0]} wide bright {'one' if self.cut[0] == 1 else 'ones'} "
+                     f"cut into {self.cut[1]}")
+        text += ")"
         if self.merged:
             members = sum(len(m.members) for m in self.merged)
             text += (f", {members} dim ones merged into {len(self.merged)} large lights "
@@ -91,23 +112,69 @@ def _cap_mean(solid_angle: float) -> float:
     return 0.5 * (1.0 + cos_sigma)
 
 
-def group(split, rest_share: float, max_lights: int, merge_error: float) -> LightGroups:
+def group(split, rest_share: float, max_lights: int, merge_error: float, cut_error: float = 0.0,
+          env=None) -> LightGroups:
     """The split's lights sized by energy (module doc). A split of at most max_lights lights, or
-    rest_share <= 0: every light on its own, as the split made them."""
+    rest_share <= 0: every light on its own, as the split made them. With cut_error > 0 (and
+    the split's map, env), the lights on their own whose share times tan(sigma) is over it are
+    cut until none is."""
     lights = list(split.lights)
     lum = np.array([float(np.dot(a.energy, LUMINANCE)) for a in lights])
     order = [int(i) for i in np.argsort(-lum, kind="stable")]
     total = float(np.dot(split.total_energy, LUMINANCE))
-    if rest_share <= 0 or total <= 0 or len(lights) <= max_lights:
-        return LightGroups(split, [lights[i] for i in order])
-    # rest[k]: what lights k, k+1, ... of the order carry; keep the fewest k with rest[k] < share
-    rest = np.concatenate([np.cumsum(lum[order][::-1])[::-1], [0.0]]) / total
-    keep = min(int(np.argmax(rest < rest_share)), max(int(max_lights), 0))
-    tables = _Tables(lights, lum, total)
-    groups = tables.median_cut(order[keep:], float(merge_error))
-    if len(groups) >= len(lights) - keep:  # merging would not make fewer lights
-        return LightGroups(split, [lights[i] for i in order])
-    return LightGroups(split, [lights[i] for i in order[:keep]], [tables.merge(g) for g in groups])
+    own, merged = [lights[i] for i in order], []
+    if not (rest_share <= 0 or total <= 0 or len(lights) <= max_lights):
+        # rest[k]: what lights k, k+1, ... of the order carry; keep the fewest k with rest[k] < share
+        rest = np.concatenate([np.cumsum(lum[order][::-1])[::-1], [0.0]]) / total
+        most = max(int(max_lights), 1)
+        keep = min(int(np.argmax(rest < rest_share)), most // 2)
+        tables = _Tables(lights, lum, total)
+        groups = tables.median_cut(order[keep:], float(merge_error), max(most - keep, 1))
+        if len(groups) < len(lights) - keep:  # merging makes fewer lights
+            own, merged = own[:keep], [tables.merge(g) for g in groups]
+    cut = (0, 0)
+    if cut_error > 0 and env is not None and total > 0:
+        own, cut = _cut_wide(env, split, own, total, float(cut_error))
+    return LightGroups(split, own, merged, cut)
+
+
+def _weight(share: float, cos_sigma: float) -> float:
+    """A light's share of the energy times tan(sigma): what the light budget weighs a shadow's
+    error by (lights/budget.py)."""
+    c = max(cos_sigma, 1e-6)
+    return share * math.sqrt(max(1.0 - c * c, 0.0)) / c
+
+
+def _cut_wide(env, split, own: list, total: float, most: float) -> tuple[list, tuple]:
+    """The lights with their wide bright ones cut (the largest weight first) until every
+    weight is at most `most`, brightest first; and (lights cut, the lights they became)."""
+    from lesson_app.lights.split import cut_light, split_face
+
+    ties = itertools.count()  # the heap's order: weight, then the order the lights came in
+
+    def entry(a, root):
+        share = float(np.dot(a.energy, LUMINANCE)) / total
+        cos_sigma = 1.0 - min(float(a.solid_angle), 2 * math.pi) / (2 * math.pi)  # its cap's
+        return (-_weight(share, cos_sigma), next(ties), root, a)
+
+    heap = [entry(a, i) for i, a in enumerate(own)]
+    heapq.heapify(heap)
+    done, faces, cut = [], {}, set()
+    while heap and -heap[0][0] > most:
+        item = heapq.heappop(heap)
+        a, root = item[3], item[2]
+        if a.face not in faces:
+            faces[a.face] = split_face(env, a.face, split.face_size)
+        parts = cut_light(env, split, a, faces[a.face])
+        if len(parts) == 1 and parts[0] is a:  # a single texel: kept as it is
+            done.append(item)
+            continue
+        cut.add(root)
+        for p in parts:
+            heapq.heappush(heap, entry(p, root))
+    items = heap + done
+    out = sorted((it[3] for it in items), key=lambda a: -float(np.dot(a.energy, LUMINANCE)))
+    return out, (len(cut), sum(1 for it in items if it[2] in cut))
 
 
 class _Tables:
@@ -133,13 +200,14 @@ class _Tables:
     def weight(self, g: tuple) -> float:
         """The group's share of the energy times tan(sigma)."""
         m, e = self.moment(g)
-        c = self.cos_sigma(m, e)
-        return e / self.total * math.sqrt(max(1.0 - c * c, 0.0)) / max(c, 1e-6)
+        return _weight(e / self.total, self.cos_sigma(m, e))
 
-    def median_cut(self, indices: list, most: float) -> list[tuple]:
+    def median_cut(self, indices: list, most: float, limit: int) -> list[tuple]:
+        """The lights cut into groups, the largest weight first, until each weight is at most
+        `most` or there are `limit` groups."""
         groups = [tuple(indices)] if indices else []
         weights = [self.weight(g) if len(g) > 1 else 0.0 for g in groups]
-        while weights and max(weights) > most:
+        while weights and max(weights) > most and len(groups) < limit:
             i = int(np.argmax(weights))
             g = groups.pop(i)
             weights.pop(i)

@@ -160,23 +160,26 @@ def split_faces(env: EnvMap) -> list["_Face"]:
     n = env.size
     f = next((f for f in range(2, n + 1) if n % f == 0 and SPLIT_FACE // 2 <= n // f <= SPLIT_FACE), 1) \
         if n > SPLIT_FACE else 1
-    omega = env.solid_angles()
-    if f == 1:
-        return [_Face(i, env.faces[i].astype(np.float64), omega[i], env.directions()[i]) for i in range(6)]
-    m = n // f
+    return [split_face(env, i, n // f) for i in range(6)]
+
+
+def split_face(env: EnvMap, index: int, m: int) -> "_Face":
+    """Face `index` of the map as the split works on it, m texels a side (m divides the map's
+    face size; blocks of texels summed where m is smaller)."""
+    n = env.size
+    omega = env.solid_angles()[index]
+    if m == n:
+        return _Face(index, env.faces[index].astype(np.float64), omega, env.directions()[index])
+    f = n // m
 
     def blocks(a):  # (n, n, ...) -> (m, m, ...): sums over f x f blocks, as strided slices
         rows = sum(a[j::f] for j in range(1, f)) + a[0::f]
         return sum(rows[:, j::f] for j in range(1, f)) + rows[:, 0::f]
 
-    directions = texel_directions(m)  # the block's centre (as a map of m^2 faces has it)
-    out = []
-    for i in range(6):
-        w = omega[i]
-        energy = blocks(env.faces[i].astype(np.float64) * w[..., None])
-        w_sum = blocks(w)
-        out.append(_Face(i, energy / w_sum[..., None], w_sum, directions[i]))
-    return out
+    energy = blocks(env.faces[index].astype(np.float64) * omega[..., None])
+    w_sum = blocks(omega)
+    # the block's centre (as a map of m^2 faces has it)
+    return _Face(index, energy / w_sum[..., None], w_sum, texel_directions(m)[index])
 
 
 class _Face:
@@ -350,22 +353,39 @@ def _median_cut(faces: list[_Face], count: int) -> list[tuple]:
         if (x1 - x0) * (y1 - y0) == 1:
             done.append((face, rect))  # a single texel is not cut
             continue
-        lum = faces[face].lum[y0:y1, x0:x1]
-        across = x1 - x0 >= y1 - y0  # cut the longer side (columns when square)
-        profile = lum.sum(axis=0) if across else lum.sum(axis=1)
-        cum = np.cumsum(profile)[:-1]  # energy before each possible cut 1..len-1
-        k = 1 + int(np.argmin(np.abs(cum - 0.5 * profile.sum())))
-        if across:
-            add(face, (x0, y0, x0 + k, y1))
-            add(face, (x0 + k, y0, x1, y1))
-        else:
-            add(face, (x0, y0, x1, y0 + k))
-            add(face, (x0, y0 + k, x1, y1))
+        for half in _median(faces[face].lum, rect):
+            add(face, half)
     out = list(dark)
     for face, rect in [(f, r) for _, _, f, r in heap] + done:
         trimmed, margins = _trim(faces[face].lum, rect)
         out += [(face, trimmed)] + [(face, m) for m in margins]
     return sorted(out, key=lambda fr: (fr[0], fr[1][1], fr[1][0]))
+
+
+def _median(lum: np.ndarray, rect: tuple) -> tuple[tuple, tuple]:
+    """The rectangle's two halves cut across its longer side (columns when square) at the
+    energy median of `lum` (the face's), as Debevec's median cut cuts a region."""
+    x0, y0, x1, y1 = rect
+    region = lum[y0:y1, x0:x1]
+    across = x1 - x0 >= y1 - y0
+    profile = region.sum(axis=0) if across else region.sum(axis=1)
+    cum = np.cumsum(profile)[:-1]  # energy before each possible cut 1..len-1
+    k = 1 + int(np.argmin(np.abs(cum - 0.5 * profile.sum())))
+    if across:
+        return (x0, y0, x0 + k, y1), (x0 + k, y0, x1, y1)
+    return (x0, y0, x1, y0 + k), (x0, y0 + k, x1, y1)
+
+
+def cut_light(env: EnvMap, split: Split, light: AreaLight, face: "_Face | None" = None) -> list[AreaLight]:
+    """The light's rectangle cut in two at its energy median (_median), each half that has
+    energy a light of its own: their energies add up to the light's (a half without energy
+    carries none). A light of one texel is not cut. `face`: the light's face as the split
+    works on it (split_face), where the caller keeps it for several cuts."""
+    x0, y0, x1, y1 = light.rect
+    if (x1 - x0) * (y1 - y0) <= 1:
+        return [light]
+    face = face or split_face(env, light.face, split.face_size)
+    return [face.light(r) for r in _median(face.lum, light.rect) if face.has_energy(r)]
 
 
 def _trim(lum: np.ndarray, rect: tuple):

@@ -54,7 +54,12 @@ class ComposePass(Pass):
             from lesson_app.lights.environment import split_borders
 
             env_light, env_map, split = env
-            mask = split_borders(split, env_map.size) if knobs.get("show_split") else None
+            mask = None
+            if knobs.get("show_split"):
+                groups = frame.light_groups  # the rectangles drawn: a merged light's members'
+                lights = None if groups is None else groups.own + [split.lights[i] for m in groups.merged
+                                                                   for i in m.members]
+                mask = split_borders(split, env_map.size, lights)
             cube, borders = r.env_cache.cube_texture(r.ctx, env_map, float(env_light.intensity), mask)
             frame.targets["env"] = cube
             if borders is not None:
