@@ -20,7 +20,6 @@ from lesson_app.errors import LessonError
 HELP = "render a clip (GIF or MP4) of one step while a knob, the camera's orbit or the time sweeps"
 FORMATS = (".gif", ".mp4")
 SPECIAL = {"orbit": "degrees about the camera's target", "time": "the animation's time, seconds"}
-MAX_FRAMES = 600
 
 
 def add_arguments(p) -> None:
@@ -31,9 +30,11 @@ def add_arguments(p) -> None:
                    help="a knob of the step, orbit (degrees) or time (seconds), over FROM:TO, or "
                         "a comma-separated list of values (an enum's choices)")
     p.add_argument("--out", required=True, help="the clip to write: .gif or .mp4")
-    p.add_argument("--frames", type=int, default=32,
-                   help=f"frames of a FROM:TO sweep (an int knob has at most one per value; 2 to {MAX_FRAMES})")
-    p.add_argument("--fps", type=float, default=10.0, help="frames a second (1 to 60)")
+    p.add_argument("--frames", type=inputs.CLIP_FRAMES.parse, default=32,
+                   help=f"frames of a FROM:TO sweep (an int knob has at most one per value), "
+                        f"{inputs.CLIP_FRAMES.number.range_text()}")
+    p.add_argument("--fps", type=inputs.FPS.parse, default=10.0,
+                   help=f"frames a second, {inputs.FPS.number.range_text()}")
     common_options(p)
     p.set_defaults(size="480x270")
 
@@ -155,24 +156,14 @@ def write_clip(path: str, frames: list, fps: float) -> None:
             writer.append_data(_even(f))
 
 
-def run(args) -> None:
-    from lesson_app import headless, images
+def render_sweep(job, sweep: Sweep, assignments=(), no_compute: bool = False) -> list:
+    """The labelled frames, one per value of the sweep, on one renderer."""
+    from lesson_app import headless
     from lesson_app.progress import Progress
     from lesson_app.scene.transforms import orbit
 
-    out = str(args.out)
-    if not out.lower().endswith(FORMATS):
-        raise LessonError(f"--out {out}: a clip is .gif or .mp4")
-    if not 2 <= args.frames <= MAX_FRAMES:
-        raise LessonError(f"--frames {args.frames}: 2 to {MAX_FRAMES}")
-    if not 1 <= args.fps <= 60:
-        raise LessonError(f"--fps {args.fps:g}: 1 to 60")
-    job = headless.Job.make(args.step, args.scene, args.size, args.time, args.assignments, args.preset,
-                            args.env, args.sanitize)
-    sweep = parse_sweep(args.sweep, job.step, args.frames)
-    images.check_writable(out)
     frames = []
-    with Progress(len(sweep.values), "clip") as progress, headless.no_compute(args.no_compute) as gpu:
+    with Progress(len(sweep.values), "clip") as progress, headless.no_compute(no_compute) as gpu:
         r = headless.renderer_for(gpu, job)
         try:
             camera = job.scene.camera
@@ -184,13 +175,27 @@ def run(args) -> None:
                     t = value
                 else:
                     r.set_step(job.step, job.step.knob_values(
-                        job.preset, [*args.assignments, f"{sweep.what}={value}"]))
+                        job.preset, [*assignments, f"{sweep.what}={value}"]))
                 result = headless.render(replace(job, time=t), gpu, r)
                 text = f"{job.step.number:02d} {job.step.id}   {sweep.label(value)}"
                 frames.append(label_frame(result.srgb8(), text))
                 progress.step(sweep.label(value))
         finally:
             r.release()
+    return frames
+
+
+def run(args) -> None:
+    from lesson_app import headless, images
+
+    out = str(args.out)
+    if not out.lower().endswith(FORMATS):
+        raise LessonError(f"--out {out}: a clip is .gif or .mp4")
+    job = headless.Job.make(args.step, args.scene, args.size, args.time, args.assignments, args.preset,
+                            args.env, args.sanitize)
+    sweep = parse_sweep(args.sweep, job.step, args.frames)
+    images.check_writable(out)
+    frames = render_sweep(job, sweep, args.assignments, args.no_compute)
     write_clip(out, frames, args.fps)
     size = Path(out).stat().st_size
     print(f"wrote {out}: {len(frames)} frames of {frames[0].shape[1]}x{frames[0].shape[0]} at "

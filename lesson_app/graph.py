@@ -24,7 +24,10 @@ import numpy as np
 
 from lesson_app.passes.base import Pass, key_text
 
-PERSISTENT_LIGHTS = 4
+# The default step 6 picture's soft lights (the stage map's spot, its soft box cut in four and a
+# wide dim light) and the batch of its hard ones: their maps stay while the window's previews
+# turn the camera (about 35 MB a soft light at 256^2, M = 8).
+PERSISTENT_LIGHTS = 7
 SHADOW_KINDS = ("depth", "basis", "filter")  # the passes whose outputs are kept across frames
 FINAL = (("display", None), ("color", None))  # the marked outputs every frame has
 # What the frame provides before any pass: the drawn instances, the camera, each light's frustum,

@@ -163,6 +163,9 @@ THRESHOLD = Option("--threshold", Number("float", 0.0, 1.0, open_lo=True),
 UI_SCALE = Option("--ui-scale", Number("float", 0.75, 3.0), "the panel's text and width, times 13 px")
 # skies.MAX_SIZE (not imported: parsing the command line stays free of numpy).
 FACE_SIZE = Option("--size", Number("int", 1, 1024), "face size of a built-in map in texels")
+# clip.py's MAX_FRAMES (not imported: parsing stays free of numpy).
+CLIP_FRAMES = Option("--frames", Number("int", 2, 600), "frames of a clip's FROM:TO sweep")
+FPS = Option("--fps", Number("float", 1.0, 60.0), "a clip's frames a second")
 
 # Every numeric option of every command. `--set` takes knob values, whose ranges are declared
 # in the step files (knobs.py); the other options name files, steps, scenes or maps (TEXT).
@@ -176,11 +179,13 @@ COMMANDS: dict[str, tuple[Option, ...]] = {
     "figures": (),
     "accuracy": (SIZE, TIME, SAMPLES),
     "steps": (),
+    "clip": (SIZE, TIME, CLIP_FRAMES, FPS),
+    "notebooks": (),
 }
 KNOB_VALUES = "--set"
 TEXT = ("--out", "--exr", "--scene", "--env", "--step", "--compare", "--preset", "--png",
         "--against-reference", "--json", "--splitter", "--scenes", "--steps", "--write-bounds",
-        "--only", "--write-readme")
+        "--only", "--write-readme", "--sweep", "DIR")  # DIR: notebooks' folder (positional)
 
 
 def option(command: str, flag: str) -> Option:

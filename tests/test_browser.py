@@ -75,10 +75,24 @@ class Notebook:
         self.page.on("pageerror", lambda e: self.errors.append(str(e)))
         self.page.goto(f"{lab}/lab/workspaces/{Path(name).stem}/tree/{name}?reset&token=t")
         self.page.wait_for_selector(".jp-Notebook", timeout=120_000)
-        self.page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
-        self.page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
+        self.run_all()
         self.frame = self.page.wait_for_selector("img.renderview-view", timeout=180_000)
         self.wait_idle()
+
+    def run_all(self):
+        """Run > Run All Cells, once the kernel is up (before that the menu item is disabled and
+        a click does nothing), again if no cell started."""
+        for _ in range(4):
+            self.page.locator(".jp-StatusBar-Item", has_text="Idle").first.wait_for(timeout=120_000)
+            self.page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
+            self.page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
+            for _ in range(40):
+                prompts = self.page.locator(".jp-CodeCell .jp-InputPrompt").all_inner_texts()
+                if any(p.strip() not in ("", "[ ]:") for p in prompts):
+                    return
+                self.page.wait_for_timeout(250)
+            self.page.keyboard.press("Escape")
+        pytest.fail("Run All Cells started no cell")
 
     def wait_idle(self):
         """Until the kernel has run every code cell (each prompt shows its number, none [*])."""

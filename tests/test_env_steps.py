@@ -133,13 +133,16 @@ def _threshold_for(env, count):
 
 
 def test_memory_does_not_grow_with_the_light_count(gpu):
-    """Every light at the knobs' settings: one set of targets, whatever the count. With the
+    """Every light at the knobs' settings: one set of targets, whatever the count (beyond the
+    few lights whose targets are kept from frame to frame, graph.PERSISTENT_LIGHTS). With the
     per-light budget, each other setting it picks keeps a set of its own (a few, each smaller
     than the brightest light's): more than one set, but bounded by those, not by the count."""
+    from lesson_app.graph import PERSISTENT_LIGHTS
+
     env = load_env("sky")
     peaks, counts = {}, []
     for budget in ("false", "true"):
-        for count in (8, 64):
+        for count in (12, 64):
             t = _threshold_for(env, count)
             job = headless.Job.make("env_shadows", "default", (64, 48), 0.7,
                                     [*SMALL, f"threshold={t:.6f}", f"light_budget={budget}", "rest_share=0", "cut_error=0"],
@@ -151,7 +154,7 @@ def test_memory_does_not_grow_with_the_light_count(gpu):
             atlas = [p.light for p, status, _ in r.passes if p.kind == "depth" and hasattr(p.light, "atlas")]
             assert all(a.atlas[0] * a.atlas[1] <= hard_batch.ATLAS_TEXELS for a in atlas)
             peaks.setdefault(budget, []).append(r.peak_bytes - sum(4 * a.atlas[0] * a.atlas[1] for a in atlas))
-    assert counts[0] <= 12 and counts[1] >= 48, counts
+    assert PERSISTENT_LIGHTS < counts[0] <= 16 and counts[1] >= 48, counts
     off, on = peaks["false"], peaks["true"]
     assert abs(off[1] / off[0] - 1) < 0.10, peaks
     assert on[0] <= 1.25 * off[0] and on[1] <= 1.25 * off[1], peaks

@@ -126,6 +126,16 @@ def seen(monkeypatch):
         record.update(face_size=size)
         return real_load_env(name, min(size, 8), sanitize)
 
+    def render_sweep(job, sweep, assignments=(), no_compute=False):
+        record.update(job=job, sweep=sweep)
+        return [np.zeros((job.size[1], job.size[0], 3), np.uint8)] * len(sweep.values)
+
+    def write_clip(path, frames, fps):
+        record.update(fps=fps, frames=len(frames))
+        Path(path).write_bytes(b"clip")
+
+    monkeypatch.setattr("lesson_app.clip.render_sweep", render_sweep)
+    monkeypatch.setattr("lesson_app.clip.write_clip", write_clip)
     monkeypatch.setattr(headless, "render_frames", render_frames)
     monkeypatch.setattr(compare, "render_compare", render_compare)
     monkeypatch.setattr(envmap, "load_env", load_env)
@@ -178,6 +188,9 @@ def cli_args(case: Case, value: str, folder: Path) -> tuple[list, Path]:
     elif case.command == "split-env":
         out = folder / "s.json"
         args = ["split-env", "--env", "sky", "--threshold", "0.1", "--size", "4", "--json", out]
+    elif case.command == "clip":
+        out = folder / "c.gif"
+        args = ["clip", "--step", "shadow_map", "--sweep", "orbit=0:90", *small, "--out", out]
     elif case.command == "bench":
         out = folder / "bench"
         args = ["bench", "--quick", "--scene", "contact", "--out", out]
@@ -232,6 +245,11 @@ def check_arrived(case: Case, v, folder: Path, record: dict) -> None:
         assert data["threshold"] == x if o is inputs.THRESHOLD else record["face_size"] == x
     elif c == "bench":
         assert record["args"].size == f"{size[0]}x{size[1]}"
+    elif c == "clip":
+        job = record["job"]
+        got = {inputs.SIZE: list(job.size), inputs.TIME: job.time, inputs.CLIP_FRAMES: record["frames"],
+               inputs.FPS: record["fps"]}[o]
+        assert got == (list(size) if o.pair else x)
     else:
         meta = json.loads((folder / "acc" / "results.json").read_text())
         got = {inputs.SIZE: meta["size"], inputs.TIME: meta["time"], inputs.SAMPLES: meta["samples"]}[o]
@@ -321,7 +339,7 @@ def test_every_option_of_every_command_is_declared():
         for action in parser._actions:
             if action.nargs == 0:  # --help, --quick and the other switches
                 continue
-            flag = action.option_strings[0]
+            flag = action.option_strings[0] if action.option_strings else action.metavar
             if flag in numeric:
                 assert action.type == numeric[flag].parse, (command, flag)
             else:

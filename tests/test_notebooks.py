@@ -139,6 +139,41 @@ def test_the_mouse_orbits_and_zooms():
     assert not np.allclose(load_scene("default").camera.position, view.live.scene.camera.position)
 
 
+def test_a_drag_is_previewed_at_five_frames_a_second_then_refined():
+    """Step 4 at its defaults and the notebooks' size (480 x 270): while the mouse drags, the
+    frames jupyter_rfb asks for come at five a second or more (previews: window/preview.py);
+    once still, the full picture, which a preview is not."""
+    import time
+
+    pytest.importorskip("jupyter_rfb")
+    from lesson_app.notebook.live import DEFAULT_SIZE
+
+    view = show("filter_size", size=DEFAULT_SIZE)
+    full = view.live.image.copy()
+    t0 = time.perf_counter()
+    view.live.render()
+    full_s = time.perf_counter() - t0
+    view.on_event({"event_type": "pointer_down", "x": 200, "y": 100})
+    took, levels = [], []
+    for i in range(12):
+        view.on_event({"event_type": "pointer_move", "x": 200 + 4 * (i + 1), "y": 100})
+        t0 = time.perf_counter()
+        picture = view.frame.get_frame()
+        took.append(time.perf_counter() - t0)
+        levels.append(view.live.level)
+        assert picture.shape == full.shape  # shown at the view's size
+    view.on_event({"event_type": "pointer_up", "x": 248, "y": 100})
+    rate = 1.0 / np.median(took[4:])  # after the first frames have found the level
+    assert rate >= 5.0, (rate, full_s, levels)
+    assert not levels[-1].full and view.full_pending
+    view.settle()
+    assert view.live.level.full and not view.full_pending
+    still = view.live.image
+    # The full picture, at the camera the drag left: not the preview's blocks.
+    assert np.abs(np.diff(still.astype(int), axis=1)).mean() > np.abs(np.diff(picture.astype(int), axis=1)).mean()
+    assert view.live.results[0].outputs["V"].shape == (full.shape[0], full.shape[1])
+
+
 def test_the_static_view_without_jupyter_rfb(monkeypatch):
     monkeypatch.setitem(sys.modules, "jupyter_rfb", None)  # import fails as where it is missing
     view = show("pcf", size=SIZE)

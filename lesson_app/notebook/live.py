@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import time
 
 import numpy as np
 
@@ -18,6 +19,7 @@ from lesson_app.renderer import Renderer
 from lesson_app.scene.format import load_scene, with_environment
 from lesson_app.steps import get_step
 from lesson_app.window.camera import Orbit
+from lesson_app.window.preview import FULL, Level, Preview
 
 DEFAULT_SIZE = "480x270"
 
@@ -34,6 +36,18 @@ def _own_camera(scene):
     cam = scene.camera
     return dataclasses.replace(scene, camera=dataclasses.replace(
         cam, position=cam.position.copy(), target=cam.target.copy(), up=cam.up.copy()))
+
+
+# A preview's frame while the mouse moves: five frames a second, what a drag in a browser needs
+# to follow the hand (the picture also travels as an image to the browser).
+PREVIEW_S = 0.2
+
+
+def _upscaled(rgb: np.ndarray, divisor: int, size: tuple[int, int]) -> np.ndarray:
+    """A preview's picture in blocks of `divisor` pixels, at the view's size."""
+    big = np.repeat(np.repeat(rgb, divisor, axis=0), divisor, axis=1)[: size[1], : size[0]]
+    pad = ((0, size[1] - big.shape[0]), (0, size[0] - big.shape[1]), (0, 0))
+    return np.pad(big, pad, mode="edge") if any(p[1] for p in pad[:2]) else big
 
 
 class Live:
@@ -71,6 +85,8 @@ class Live:
         self.results: list = []
         self.image = None  # uint8 (h, w, 3), what the cell shows
         self.renders = 0
+        self.preview = Preview(PREVIEW_S)
+        self.level = FULL  # of the picture shown
 
     # -- knobs ----------------------------------------------------------------------------------
     @property
@@ -118,14 +134,35 @@ class Live:
             self.set(knob, value)
 
     # -- frames ---------------------------------------------------------------------------------
-    def render(self) -> np.ndarray:
+    def render(self, level: Level = FULL) -> np.ndarray:
+        """A frame at `level`: the full picture (its V, ms and pictures kept as the last frame),
+        or a preview (window/preview.py: a fraction of the resolution, the brightest lights),
+        shown at the view's size and kept only as the picture."""
         gpu = headless.shared_gpu()
-        self.results = []
+        results = []
+        began = time.perf_counter()
         for step, kv, r in zip(self.steps, self.values, self.renderers):
-            job = headless.Job(step, self.scene, kv, self.size, self.time)
-            self.results.append(headless.render(job, gpu, r))
+            r.size, r.light_limit = level.size(self.size), level.lights
+            r.hold_frusta = not level.full  # the maps stay while the camera moves
+            start = time.perf_counter()
+            job = headless.Job(step, self.scene, kv, r.size, self.time)
+            results.append(headless.render(job, gpu, r))
+            self.preview.learn(step.id, level, results[-1].frame, time.perf_counter() - start,
+                               r.lights_offered)
+        self.preview.took([s.id for s in self.steps], level, time.perf_counter() - began)
+        self.level = level
         self.renders += 1
-        return self.compose()
+        if level.full:
+            self.results = results
+            return self.compose()
+        pictures = [_upscaled(r.srgb8(), level.divisor, self.size) for r in results]
+        self.image = (pictures[0] if len(pictures) == 1
+                      else split_view.compose(pictures[0], pictures[1], self.split))
+        return self.image
+
+    def preview_level(self) -> Level:
+        """The level of the next frame while the mouse moves the camera: about PREVIEW_S a frame."""
+        return self.preview.choose([s.id for s in self.steps])
 
     def compose(self) -> np.ndarray:
         """The picture from the last frame: in the split view the first step left of the divider,

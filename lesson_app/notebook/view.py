@@ -18,6 +18,7 @@ from PIL import Image as PILImage
 from lesson_app.errors import LessonError
 from lesson_app.notebook.controls import control_for
 from lesson_app.notebook.live import Live
+from lesson_app.window.preview import QUIET_S
 
 GRAB_PX = 8  # how near the divider a press grabs it rather than orbiting
 WHEEL_PER_NOTCH = 100.0  # a browser's deltaY for one notch of the wheel
@@ -76,6 +77,7 @@ class StepView:
         rfb = None if static else remote_frame_buffer()
         self.static = rfb is None
         self._drag, self._pointer, self._dirty, self._updating = None, (0.0, 0.0), False, False
+        self._still = None  # the full frame's timer after a preview
         self._shown_width = float(live.size[0])
         self.live.render()
         w, h = live.size
@@ -200,13 +202,40 @@ class StepView:
         self._show_timings()
 
     def current_image(self):
-        """The picture to send: re-rendered first if the mouse moved the camera since the last
-        (a drag's events come faster than frames, so they are merged into one render here)."""
+        """The picture to send: if the mouse moved the camera since the last, a preview first
+        (a drag's events come faster than frames, so they are merged into one render here, at
+        the level that keeps about five frames a second: window/preview.py), and the full
+        picture once the mouse has been still for QUIET_S."""
         if self._dirty:
-            self.live.render()
+            self.live.render(self.live.preview_level())
             self._dirty = False
-            self._show_timings()
+            self._full_when_still()
         return self.live.image
+
+    def _full_when_still(self) -> None:
+        """Render the full picture QUIET_S after the last preview, unless another comes first
+        (on the kernel's event loop, which runs between the browser's messages)."""
+        import asyncio
+
+        if self._still is not None:
+            self._still.cancel()
+        try:
+            loop = asyncio.get_event_loop()
+        except RuntimeError:  # no loop in this thread: at once
+            self.settle()
+            return
+        self._still = loop.call_later(QUIET_S, self.settle)
+
+    def settle(self) -> None:
+        """The full picture, if a preview is shown (the mouse is still)."""
+        self._still = None
+        if not self.live.level.full and self.live.renderers:
+            self.refresh()
+
+    @property
+    def full_pending(self) -> bool:
+        """A preview is shown and the full picture is on its way."""
+        return self._still is not None
 
     def _show_frame(self) -> None:
         if self.static:
@@ -266,6 +295,9 @@ class StepView:
     def close(self) -> None:
         """Free the renderers' GL objects and close the widgets (a cell run again, or the kernel
         told to forget the view)."""
+        if self._still is not None:
+            self._still.cancel()
+            self._still = None
         self.live.close()
         if not self.static:
             self.frame.close()
