@@ -18,6 +18,7 @@ reaches the picture, and cached across frames, resource by resource.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 
 import numpy as np
@@ -55,6 +56,15 @@ def casters_in_frustum(instances, frustum) -> list:
         if not outside.any():
             out.append((obj, mesh, world))
     return out
+
+
+def _shape(light):
+    """The light as its shadow passes see it: its place, direction and extent, not its colour
+    (a preview's brightest lights are scaled to keep the picture's exposure; their maps are the
+    same)."""
+    if dataclasses.is_dataclass(light) and hasattr(light, "color") and hasattr(light, "intensity"):
+        return dataclasses.replace(light, color=np.zeros(3), intensity=0.0)
+    return light
 
 
 def _digest(*parts) -> str:
@@ -113,7 +123,7 @@ class FrameGraph:
         knobs = sorted({k for k in p.knobs_read if k in renderer.knobs.values}
                        | {k for k in renderer.knobs.values if f"u_{k}" in read})
         parts = [p.name, p.kind, renderer.step.id, sorted(renderer.step.shaders.items()),
-                 sorted(renderer.step.defines.items()), repr(light), renderer.gpu.compute,
+                 sorted(renderer.step.defines.items()), repr(_shape(light)), renderer.gpu.compute,
                  [(k, values[k]) for k in knobs]]
         for key in p.inputs:
             if key[0] == "frustum":

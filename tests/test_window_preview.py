@@ -60,7 +60,9 @@ def test_a_drag_is_previewed_and_the_still_view_refined_to_the_full_picture(open
     assert app.level.full and app.left.size == app.size and app.left.light_limit is None
     at = next(i for i, f in enumerate(rec.frames) if f[1].full and f[0] > during[-1][0])
     refine = rec.frames[at][0] - rec.frames[at - 1][0] - app.quiet
-    assert refine >= 4 * statistics.median(gaps), (refine, statistics.median(gaps))
+    # (Three times: step 6's stage map, its soft box cut in four, takes about a second for the
+    # full frame and a quarter of one for a preview's turn here.)
+    assert refine >= 3 * statistics.median(gaps), (refine, statistics.median(gaps))
     shown = frame(app)
     assert "picture:full" in app.panel.shown and app.renders == len(rec.frames)  # not rendered again
     if step == "filter_size":  # the refined picture is the full render of that camera and knobs
