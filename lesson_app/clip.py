@@ -12,8 +12,6 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
-
 from lesson_app import inputs
 from lesson_app.errors import LessonError
 
@@ -78,13 +76,14 @@ def parse_sweep(text: str, step, frames: int) -> Sweep:
     if knob is None:
         lo, hi = _number(lo_text, where), _number(hi_text, where)
         if what == "time":
-            inputs.TIME.check(lo), inputs.TIME.check(hi)
-        return Sweep(what, tuple(float(x) for x in np.linspace(lo, hi, frames)))
+            inputs.TIME.check(lo)
+            inputs.TIME.check(hi)
+        return Sweep(what, tuple(lo + (hi - lo) * i / (frames - 1) for i in range(frames)))
     if knob.type not in ("int", "float"):
         raise LessonError(f"{where}: {knob.type} knob; list its values (e.g. {what}="
                           f"{','.join(map(str, knob.samples(2)))})")
     lo, hi = knob.parse(lo_text.strip(), "--sweep"), knob.parse(hi_text.strip(), "--sweep")
-    return Sweep(what, tuple(_range(knob, lo, hi, frames)))
+    return Sweep(what, tuple(knob.samples(frames, lo, hi)))
 
 
 def _number(text: str, where: str) -> float:
@@ -97,31 +96,10 @@ def _number(text: str, where: str) -> float:
     return x
 
 
-def _range(knob, lo, hi, frames: int) -> list:
-    """`frames` values from lo to hi (geometric where the knob is `log`), each one the knob
-    accepts (odd, a power of two): an int knob's repeated values dropped."""
-    if knob.log and lo > 0 and hi > 0:
-        raw = np.geomspace(lo, hi, frames)
-    else:
-        raw = np.linspace(lo, hi, frames)
-    if knob.type == "float":
-        return [float(x) for x in raw]
-    out = []
-    for x in raw:
-        v = int(round(float(x)))
-        if knob.pow2:
-            v = 2 ** int(round(math.log2(max(v, 1))))
-        if knob.odd and v % 2 == 0:
-            v += 1 if v + 1 <= max(lo, hi) else -1
-        v = knob.parse(v, "--sweep")
-        if not out or out[-1] != v:
-            out.append(v)
-    return out
-
-
 def label_frame(rgb: np.ndarray, text: str) -> np.ndarray:
     """The frame with `text` in its lower left corner, white on a dark band (readable on any
     picture), its size from the frame's height."""
+    import numpy as np
     from PIL import Image, ImageDraw, ImageFont
 
     img = Image.fromarray(rgb)
@@ -139,6 +117,8 @@ def label_frame(rgb: np.ndarray, text: str) -> np.ndarray:
 
 def _even(rgb: np.ndarray) -> np.ndarray:
     """Padded by a row and a column as needed: H.264's yuv420p wants even sizes."""
+    import numpy as np
+
     h, w = rgb.shape[:2]
     return np.pad(rgb, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
 

@@ -124,21 +124,23 @@ class Knob:
             return {}
         return {f"{self.name.upper()}_{c.upper()}": i for i, c in enumerate(self.declared)}
 
-    def samples(self, count: int) -> list:
-        """Points along this knob's declared range, for a benchmark sweep: every choice of an
-        enum; for numbers `count` points, geometric where the knob is `log`, snapped to what the
-        knob accepts (odd, power of two)."""
+    def samples(self, count: int, lo=None, hi=None) -> list:
+        """Points along this knob's declared range (or from lo to hi, either way round), for a
+        benchmark sweep or a clip: every choice of an enum; for numbers `count` points, geometric
+        where the knob is `log`, snapped to what the knob accepts (odd, power of two), each once."""
         if self.type == "enum":
             return list(self.choices)
         if self.type == "bool":
             return [False, True]
-        lo, hi = self.min, self.max
+        lo = self.min if lo is None else lo
+        hi = self.max if hi is None else hi
         if count <= 1:
             return [self.default]
-        if self.log and lo > 0:
+        if self.log and lo > 0 and hi > 0:
             raw = [lo * (hi / lo) ** (i / (count - 1)) for i in range(count)]
         else:
             raw = [lo + (hi - lo) * i / (count - 1) for i in range(count)]
+        bottom, top = min(lo, hi), max(lo, hi)
         out = []
         for x in raw:
             if self.type == "int":
@@ -146,8 +148,8 @@ class Knob:
                 if self.pow2:
                     x = 2 ** int(round(math.log2(max(x, 1))))
                 if self.odd and x % 2 == 0:
-                    x = x + 1 if x + 1 <= hi else x - 1
-                x = min(max(x, int(lo)), int(hi))
+                    x = x + 1 if x + 1 <= top else x - 1
+                x = min(max(x, int(bottom)), int(top))
             if x not in out:
                 out.append(x)
         return out

@@ -34,7 +34,7 @@ def test_the_default_split_keeps_the_map_s_energy(path):
 
 
 def _lat_long(w: int = 512):
-    """Directions of a 2:1 lat-long map's texel centres (y up) and the OpenEXR writer."""
+    """Directions of a 2:1 lat-long map's texel centres, (y, x, z), y up."""
     h = w // 2
     v, u = np.mgrid[0:h, 0:w]
     theta, phi = (v + 0.5) / h * np.pi, (u + 0.5) / w * 2 * np.pi

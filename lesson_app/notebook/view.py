@@ -8,6 +8,7 @@ rendered in the kernel, by the same Renderer as `lesson-app render`, on the head
 
 from __future__ import annotations
 
+import asyncio
 import base64
 import html
 import io
@@ -215,8 +216,6 @@ class StepView:
     def _full_when_still(self) -> None:
         """Render the full picture QUIET_S after the last preview, unless another comes first
         (on the kernel's event loop, which runs between the browser's messages)."""
-        import asyncio
-
         if self._still is not None:
             self._still.cancel()
         try:
