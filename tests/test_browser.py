@@ -126,6 +126,7 @@ class Notebook:
         readout.press("Control+A")
         readout.type(value)
         readout.press("Enter")
+        readout.press("Tab")  # the readout lets go of the focus: a click after it is a click
 
     def click_button(self, text: str) -> None:
         self.page.locator("button.jupyter-button", has_text=text).first.click()
