@@ -8,6 +8,8 @@ accuracy tool holds each method to what its lesson claims and names no step itse
     on = ["all"]             # the hard scenes' kinds it holds on (accuracy/cases.py KINDS)
     except = ["contact"]     # and not on these
     preset = "contact"       # optional: the step under one of its presets (a case of its own)
+    maps = ["stage", "sky"]  # an environment step: also under these maps, each a case
+                             # `<step>@<map>` of its own (without: under the scene's own map)
 
 Targets are the step's own: a step that extends another does not inherit them."""
 
@@ -20,7 +22,7 @@ from lesson_app.errors import LessonError, near_miss
 FIGURES = ("leak", "shadow_rmse", "lit_rmse", "mean_v_lit")
 # The kinds of hard scene a target may name (accuracy/cases.py gives each scene its kinds).
 KINDS = ("all", "contact", "gap", "grazing", "near_light", "deep_range", "thin", "mesh")
-_KEYS = {"figure", "at_most", "at_least", "at_most_times", "of", "on", "except", "preset"}
+_KEYS = {"figure", "at_most", "at_least", "at_most_times", "of", "on", "except", "preset", "maps"}
 
 
 @dataclass(frozen=True)
@@ -32,14 +34,19 @@ class Declared:
     excluded: tuple[str, ...] = ()
     preset: str | None = None
     of: str | None = None  # a relative target: bound times this step's figure on the scene
+    maps: tuple[str, ...] = ()  # the maps it also holds under, besides the scene's own
+
+    def holds_under(self, env: str) -> bool:
+        """Whether it holds in the case under map `env` ("": the scene's own)."""
+        return env == "" or env in self.maps
 
     def applies(self, kinds: tuple[str, ...]) -> bool:
         return ("all" in self.on or bool(set(self.on) & set(kinds))) and not set(self.excluded) & set(kinds)
 
 
-def parse(where: str, tables, presets: dict) -> tuple[Declared, ...]:
+def parse(where: str, tables, presets: dict, environment: bool = False) -> tuple[Declared, ...]:
     """The `[[accuracy]]` tables of a step file, checked: a bad one is a LessonError naming the
-    file and the table."""
+    file and the table. `environment`: the step lights an environment map (`maps` may be given)."""
     if tables is None:
         return ()
     if not isinstance(tables, list):
@@ -73,6 +80,11 @@ def parse(where: str, tables, presets: dict) -> tuple[Declared, ...]:
         preset = t.get("preset")
         if preset is not None and preset not in presets:
             raise LessonError(f"{at}: preset '{preset}' is not one of the step's{near_miss(preset, presets)}")
+        maps = t.get("maps", [])
+        if not isinstance(maps, list) or not all(isinstance(m, str) and m and "@" not in m for m in maps):
+            raise LessonError(f"{at}: maps must be a list of environment maps (built-in names or files)")
+        if maps and not environment:
+            raise LessonError(f"{at}: maps: the step lights no environment map (no split pass)")
         out.append(Declared(figure, float(bound), bounds[0] != "at_least", kinds["on"], kinds["except"],
-                            preset, of))
+                            preset, of, tuple(maps)))
     return tuple(out)

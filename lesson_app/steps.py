@@ -150,7 +150,7 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
                 notice=raw["notice"].strip(), lesson=raw.get("lesson", "").strip(),
                 program=program, passes=tuple(raw["passes"]), knobs=knobs,
                 presets=presets, path=path, shaders=shaders, basis=basis,
-                accuracy=accuracy_targets.parse(where, raw.get("accuracy"), presets),
+                accuracy=accuracy_targets.parse(where, raw.get("accuracy"), presets, "split" in raw["passes"]),
                 summary=" ".join(str(raw.get("summary", "")).split()))
 
 

@@ -99,12 +99,21 @@ def test_targets_follow_the_cases():
     assert cases.targets(gap, "moment_soft")[0].holds(0.5) is None  # PCSS not measured: no verdict
     assert cases.BY_NAME["gap_1"].kinds == ("gap", "contact") and cases.BY_NAME["spot"].kinds == ("mesh",)
     assert cases.targets(cases.BY_NAME["gap_1"], "env_shadows") == []
+    # Step 6's mesh targets hold under its own map and each map it names: a case `step@map`.
+    spot, env6 = cases.BY_NAME["spot"], get_step("env_shadows")
+    assert cases.map_cases(env6, spot) == ("stage", "sky") and cases.map_cases(env6, gap) == ()
+    assert [str(t) for t in cases.targets(spot, "env_shadows@sky")] == ["shadow RMSE <= 0.1", "leak <= 10 %"]
+    assert cases.targets(spot, "env_shadows@sunset") == [] and cases.targets(spot, "pcss@sky") == []
+    assert cases.case_parts("csm+contact@sky") == ("csm", "contact", "sky")
     for step in ("shadow_map", "pcf"):
         assert all(cases.targets(s, step) == [] for s in cases.HARD_SCENES)
     t = cases.targets(gap, "filter_size")
     ok = {"leak": 0.2, "shadow_rmse": 0.05, "mean_v_lit": 0.99}
     assert cases.verdict(t, ok) == "pass"
     assert cases.verdict(t, {**ok, "leak": 0.21}) == "fail"
+    # A leak over fewer umbra pixels than can be judged (one of four is 25 %) is reported only.
+    assert cases.verdict(t, {**ok, "leak": 0.5, "umbra_pixels": cases.MIN_UMBRA_PIXELS - 1}) == "pass"
+    assert cases.verdict(t, {**ok, "leak": 0.5, "umbra_pixels": cases.MIN_UMBRA_PIXELS}) == "fail"
     assert cases.verdict(t, {**ok, "leak": None}) == "pass"  # no umbra: nothing to leak
     assert cases.verdict([], ok) == "report"
 
@@ -160,7 +169,13 @@ def test_quick_run_writes_its_files(quick):
     assert results["machine"]["renderer"] and results["machine"]["date"]
     steps = cases.shadow_steps()
     presets = sum(len(cases.preset_cases(get_step(s))) for s in steps)
-    assert len(results["cases"]) == len(cases.HARD_SCENES) * (len(steps) + presets)
+    maps = sum(len(cases.map_cases(get_step(s), scene)) for s in steps for scene in cases.HARD_SCENES)
+    assert maps == 4  # step 6 on the two meshes under stage and sky
+    assert len(results["cases"]) == len(cases.HARD_SCENES) * (len(steps) + presets) + maps
+    under = [c for c in results["cases"] if "@" in c["step"]]
+    assert {(c["scene"], c["step"]) for c in under} == {
+        (m, f"env_shadows@{e}") for m in ("spot", "teapot") for e in ("stage", "sky")}
+    assert all(c["targets"] and c["picture"].endswith(c["step"].split("@")[1] + ".png") for c in under)
     fixes = [c for c in results["cases"] if c["step"] == "csm+contact"]
     assert len(fixes) == len(cases.HARD_SCENES) and all(c["targets"] for c in fixes)
     table = (out / "table.md").read_text()

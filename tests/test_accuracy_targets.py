@@ -27,10 +27,9 @@ KNOWN = {
     ("grazing_10", "moment_soft", "shadow_rmse"): (0.0869, _MOMENTS),
     ("near_light", "moment_soft", "shadow_rmse"): (0.0619, _MOMENTS),
     ("deep_range", "moment_soft", "shadow_rmse"): (0.7489, "the two spheres near the light, a quarter of the map, cast dark discs where the truth is lit (mean V lit 0.83): their blocker depth from the moments of a search region as wide as the map is placed near the receiver, and their penumbra comes out a few texels wide"),
-    ("thin", "filter_size", "leak"): (0.2381, "the plate's umbra is a sliver a texel or two wide under its rim, and the 3 x 3 contact test's footprint there moves with the texel grid: 17.9 to 24.8 % over the fits and sizes tried"),
     ("thin", "csm+contact", "leak"): (0.2923, "the contact preset's 32 terms do not resolve a 0.7 % plate's gap"),
-    ("thin", "moment_soft", "shadow_rmse"): (0.2672, _MOMENTS),
-    ("spot", "moment_soft", "shadow_rmse"): (0.1035, _MOMENTS),
+    ("thin", "moment_soft", "shadow_rmse"): (0.2736, _MOMENTS),
+    ("spot", "moment_soft", "shadow_rmse"): (0.1115, _MOMENTS),
     ("teapot", "csm", "leak"): (0.1189, _CSM_LEAK + " (the spout and handle against the body)"),
 }
 
@@ -41,7 +40,8 @@ def declared_cases():
     for scene in cases.HARD_SCENES:
         for step_id in cases.shadow_steps():
             step = get_step(step_id)
-            for case in (step_id, *(f"{step_id}+{p}" for p in cases.preset_cases(step))):
+            for case in (step_id, *(f"{step_id}+{p}" for p in cases.preset_cases(step)),
+                         *(f"{step_id}@{m}" for m in cases.map_cases(step, scene))):
                 for t in cases.targets(scene, case):
                     out.append((scene.name, case, t.figure))
     return out
@@ -95,6 +95,9 @@ def test_a_target_is_read_from_its_step_file(tmp_path):
                       ([{"figure": "leak"}], "one of at_most"),
                       ([{"figure": "leak", "at_most": 0.1, "on": ["grazin"]}], "scene kinds"),
                       ([{"figure": "leak", "at_most_times": 1.2}], "of ="),
-                      ([{"figure": "leak", "at_most": 0.1, "preset": "nope"}], "preset")):
+                      ([{"figure": "leak", "at_most": 0.1, "preset": "nope"}], "preset"),
+                      ([{"figure": "leak", "at_most": 0.1, "maps": "sky"}], "maps must be a list"),
+                      ([{"figure": "leak", "at_most": 0.1, "maps": ["sky"]}], "no environment")):
         with pytest.raises(LessonError, match=says):
             parse("x.toml", bad, {})
+    assert parse("x.toml", [{"figure": "leak", "at_most": 0.1, "maps": ["sky"]}], {}, environment=True)[0].maps == ("sky",)

@@ -122,6 +122,42 @@ def test_env_shadows_against_embree(gpu):
     assert errors(hard.outputs, truth)["rmse"] > e["rmse"]
 
 
+@pytest.fixture(scope="module")
+def mesh_contacts():
+    """Step 6 on the meshes under `stage` and `sky` at the accuracy table's full size, with and
+    without the screen's contact check, and their truth: {(scene, map): (on, off)} figures."""
+    from lesson_app.accuracy import measure, metrics
+    from lesson_app.scene.format import load_scene
+
+    out = {}
+    gpu = headless.shared_gpu()
+    truths = measure.Truths(gpu, 128)
+    for name in ("spot", "teapot"):
+        for env in ("stage", "sky"):
+            job = measure.make_job(load_scene(name), "env_shadows", measure.Config((192, 144), 128, 0.0, env))
+            truth, _ = truths.get(name, job)
+            figures = []
+            for steps in ("8", "0"):
+                job.knobs.set("screen_contact", steps)
+                v = headless.render(job, gpu).outputs["V"]
+                figures.append(metrics.case_metrics(v, truth["V"], truth["A"], truth["E"]))
+            out[name, env] = figures
+    return out
+
+
+def test_mesh_contacts_under_a_sky_and_a_stage(mesh_contacts):
+    """Step 6's targets on the meshes (steps/06_env_shadows.toml) at 192 x 144, where the umbrae
+    are large enough to judge (the quick table's are 1 to 27 pixels): under a sky and the stage's
+    soft box a mesh's umbra is a contact line (the hooves, the teapot's base, its lid's groove),
+    which a map's texels pass over. The screen's contact check finds it; without it, it leaks."""
+    for (name, env), (on, off) in mesh_contacts.items():
+        assert on["shadow_rmse"] <= 0.10 and off["shadow_rmse"] <= 0.10, (name, env, on, off)
+        if on["umbra_pixels"] >= 10:
+            assert on["leak"] <= 0.10, (name, env, on)
+    worst_off = max(off["leak"] for on, off in mesh_contacts.values() if off["umbra_pixels"] >= 10)
+    assert worst_off > 0.25, mesh_contacts  # the teapot's under both: 33 % and 44 % without it
+
+
 def _threshold_for(env, count):
     """The threshold whose split has about `count` lights (the count grows with t)."""
     lo, hi = 1e-3, 1.0

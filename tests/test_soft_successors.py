@@ -247,8 +247,10 @@ def test_moment_soft_against_numpy_from_the_read_back_table(gpu):
     """The blocker estimate and the 4MSM bound recomputed in float64 from the read-back summed-
     area table (its per-texel fixed-point moments, by differences), against the GPU's; and the
     same from exact moments of the read-back depth map: what the table's fixed point costs."""
-    # The moments alone: the contact test's exact 3 x 3 (step 4's, tested there) is off.
-    result, job, debug = render("moment_soft", "contact", ["shadow_map_size=256", "contact_texels=0"])
+    # The moments alone: the contact test's exact 3 x 3 and the screen's march (step 4's, tested
+    # there) are off.
+    result, job, debug = render("moment_soft", "contact", ["shadow_map_size=256", "contact_texels=0",
+                                                           "screen_contact=0"])
     k, frame = job.knobs, result.frame
     bias = k["moment_bias"]
     theta, theta_inv, offset = _msm_matrices()

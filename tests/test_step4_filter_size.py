@@ -168,11 +168,64 @@ def test_penumbra_widens_away_from_the_contact(gpu, tmp_path):
 
 
 def test_light_size_zero_is_step_one(gpu):
-    soft, _ = render("default", ["light_size=0"])
+    # The map's test alone: the screen's march (below) sees what the map does not.
+    soft, _ = render("default", ["light_size=0", "screen_contact=0"])
     hard, _ = render("default", ["shadow_map_size=512"], step="shadow_map")  # step 4's map size
     assert np.abs(soft.outputs["V"] - hard.outputs["V"]).max() <= 1e-3
     skipped = {p.kind for p, status, _ in soft.passes if status == "skipped"}
     assert {"basis", "filter"} <= skipped
+
+
+FAR_BLOCKERS = """
+[camera]
+position = [0.0, 2.5, 5.0]
+target = [0.0, 0.5, 0.0]
+fov = 50
+[[lights]]
+type = "rect"
+position = [1.0, 6.0, 2.0]
+target = [0.0, 0.0, 0.0]
+width = 1.0
+height = 1.0
+intensity = 60
+[[objects]]
+shape = "plane"
+size = [8.0, 8.0]
+[[objects]]
+shape = "sphere"
+radius = 0.5
+position = [0.0, 1.6, 0.0]
+[[objects]]
+shape = "sphere"
+radius = 0.4
+position = [-1.5, 0.4, 0.5]
+"""
+
+
+def test_screen_contact_makes_no_blocker_of_its_own(gpu, tmp_path):
+    """The screen's march (glsl/common/screen_contact.glsl, its default 8 steps) darkens only
+    where a surface stands within its reach in front of the point: on a ground under a sphere a
+    metre up and beside a sphere resting on it, the ground and the spheres never occlude
+    themselves, nor the upper sphere the ground. What it changes is the crevice where the
+    resting sphere meets the ground (closer than a few texels of a coarse map), only darker,
+    and nearer the truth."""
+    path = tmp_path / "far.toml"
+    path.write_text(FAR_BLOCKERS)
+    on, _ = render(str(path), ["shadow_map_size=128"], size=(320, 240))
+    off, _ = render(str(path), ["screen_contact=0", "shadow_map_size=128"], size=(320, 240))
+    d = on.outputs["V"] - off.outputs["V"]
+    assert d.max() <= 1e-6  # never lighter
+    changed = np.abs(d) > 1e-3
+    assert 0 < changed.sum() <= 0.002 * d.size, changed.sum()
+    p = on.outputs["P"][changed]
+    # The ground under the resting sphere's rim alone (its radius 0.4 m, a map texel 6 cm).
+    assert (np.linalg.norm(p - np.array([-1.5, 0.0, 0.5]), axis=1) <= 0.5).all()
+    assert (np.abs(p[:, 1]) < 1e-3).all()
+    # And there it is nearer the ray-cast truth: the map's texels lit what is in shadow.
+    job = headless.Job.make("filter_size", str(path), (320, 240), 0.0, ["shadow_map_size=128"])
+    truth = reference(job, gpu, 64)["V"][changed]
+    before, after = np.abs(off.outputs["V"][changed] - truth), np.abs(on.outputs["V"][changed] - truth)
+    assert after.mean() < 0.6 * before.mean(), (after.mean(), before.mean())
 
 
 SLAB = """

@@ -55,6 +55,18 @@ uniform int u_block;  // n: the block's side, pixels
 uniform sampler2D u_samples;  // stage 2: stage 1's (V, width, normal.xy)
 uniform sampler2D u_sample_points;  // and (position, normal.z)
 
+// The step's V, and where its knobs ask for it (screen_contact > 0), the screen's own check of
+// the blockers too close for the map (common/screen_contact.glsl): V is the smaller. A blocker
+// found there makes V as sharp as the march is long.
+#include "common/screen_contact.glsl"
+
+float contact_checked_visibility(Surface s) {
+    float v = visibility(s);
+    float reach, v_screen = screen_contact_visibility(s, reach);
+    if (v_screen < 1.0) g_filter_width = (g_filter_width > 0.0) ? min(g_filter_width, reach) : reach;
+    return min(v, v_screen);
+}
+
 Surface surface_at(vec4 pos, vec3 normal, vec3 albedo) {
     Surface s;
     s.position = pos.xyz;
@@ -107,7 +119,7 @@ void main() {
     Surface s = surface_at(pos, texelFetch(u_gbuffer_normal, p, 0).xyz,
                            texelFetch(u_gbuffer_albedo, p, 0).rgb);
     if (light_cosine(s.cos_theta, (u_light_kind == 0) ? u_light_angle : 0.0) == 0.0) return;
-    float v = clamp(visibility(s), 0.0, 1.0);
+    float v = clamp(contact_checked_visibility(s), 0.0, 1.0);
     out_radiance = vec4(v, g_filter_width, s.normal.xy);
     out_visibility = vec4(s.position, s.normal.z);
 }
@@ -139,7 +151,7 @@ void main() {
         return;
     }
 #else
-    v = clamp(visibility(s), 0.0, 1.0);
+    v = clamp(contact_checked_visibility(s), 0.0, 1.0);
 #endif
     vec3 e = light_irradiance(s.position) * cosine;
     float w = dot(e, vec3(0.2126, 0.7152, 0.0722));

@@ -67,6 +67,19 @@ def preset_cases(step) -> tuple[str, ...]:
     return tuple(dict.fromkeys(t.preset for t in step.accuracy if t.preset))
 
 
+def map_cases(step, scene: HardScene) -> tuple[str, ...]:
+    """The maps besides the scene's own an environment step's targets on this scene hold under:
+    each measured as a case `<step>@<map>` (step 6 on the meshes under `stage` and `sky`)."""
+    return tuple(dict.fromkeys(m for t in step.accuracy if t.applies(scene.kinds) for m in t.maps))
+
+
+def case_parts(case_step: str) -> tuple[str, str, str]:
+    """A case's (step id, preset, map): `<step>[+<preset>][@<map>]`, "" where absent."""
+    rest, _, env = case_step.partition("@")
+    step_id, _, preset = rest.partition("+")
+    return step_id, preset, env
+
+
 def scene_info(name: str) -> HardScene:
     """A scene's entry; a scene outside the table (a .toml file) is measured, with no contact
     or mesh targets."""
@@ -100,15 +113,15 @@ class Target:
 
 
 def targets(scene: HardScene, case_step: str, measured: dict | None = None) -> list[Target]:
-    """What a case (`<step>` or `<step>+<preset>`) must reach on a scene: its step file's
-    targets for the scene's kinds. A relative one (`of`) is resolved from `measured`, the
-    figures of the cases measured so far by (scene, step)."""
+    """What a case (`<step>`, `<step>+<preset>`, `<step>@<map>`) must reach on a scene: its
+    step file's targets for the scene's kinds (and that map). A relative one (`of`) is resolved
+    from `measured`, the figures of the cases measured so far by (scene, step)."""
     from lesson_app.steps import get_step
 
-    step_id, _, preset = case_step.partition("+")
+    step_id, preset, env = case_parts(case_step)
     out = []
     for t in get_step(step_id).accuracy:
-        if (t.preset or "") != preset or not t.applies(scene.kinds):
+        if (t.preset or "") != preset or not t.applies(scene.kinds) or not t.holds_under(env):
             continue
         if t.of is None:
             out.append(Target(t.figure, t.bound, t.at_most))
@@ -119,8 +132,22 @@ def targets(scene: HardScene, case_step: str, measured: dict | None = None) -> l
     return out
 
 
+# A leak is a share of the true umbra's pixels: over fewer than this many one pixel moves it by
+# more than any target's margin (a quarter of four), so it is reported, not judged (under a sky
+# a mesh's umbra is a contact line of a few pixels: Spot's is 7 at 192 x 144, 1 at 96 x 72).
+MIN_UMBRA_PIXELS = 10
+
+
+def judged(figures: dict, figure: str) -> float | None:
+    """The figure a target is held to: None where its region is too small to judge."""
+    if figure == "leak" and figures.get("umbra_pixels", MIN_UMBRA_PIXELS) < MIN_UMBRA_PIXELS:
+        return None
+    return figures[figure]
+
+
 def verdict(case_targets: list[Target], figures: dict) -> str:
-    """'pass', 'fail' or 'report' (no target); a target whose region is empty does not fail."""
+    """'pass', 'fail' or 'report' (no target); a target whose region is empty, or too small to
+    judge, does not fail."""
     if not case_targets:
         return "report"
-    return "fail" if any(t.holds(figures[t.figure]) is False for t in case_targets) else "pass"
+    return "fail" if any(t.holds(judged(figures, t.figure)) is False for t in case_targets) else "pass"

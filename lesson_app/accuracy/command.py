@@ -48,6 +48,7 @@ def _list(text: str | None, default) -> list[str]:
 def run(args) -> dict:
     """Measure every case and write the files; returns what results.json holds, for the tests."""
     import time
+    from dataclasses import replace
     from pathlib import Path
 
 
@@ -81,6 +82,10 @@ def run(args) -> dict:
             jobs[name, step] = measure.make_job(scenes[name], step, config)
             for preset in case_table.preset_cases(get_step(step)):
                 jobs[name, f"{step}+{preset}"] = measure.make_job(scenes[name], step, config, preset)
+            # The maps a target also holds under, each a case; a run under one map (--env) is
+            # about that map alone.
+            for env in (case_table.map_cases(get_step(step), case_table.scene_info(name)) if args.env is None else ()):
+                jobs[name, f"{step}@{env}"] = measure.make_job(scenes[name], step, replace(config, env=env))
 
     gpu = headless.shared_gpu()
     about = machine(gpu)
@@ -99,11 +104,13 @@ def run(args) -> dict:
         figures = metrics.case_metrics(v, truth["V"], truth["A"], truth["E"])
         measured[name, step_id] = figures
         targets = case_table.targets(info, step_id, measured)
-        picture = f"{Path(name).stem}-{job.step.tag}" + (f"-{job.preset}" if job.preset else "") + ".png"
+        env = case_table.case_parts(step_id)[2]
+        picture = (f"{Path(name).stem}-{job.step.tag}" + (f"-{job.preset}" if job.preset else "")
+                   + (f"-{Path(env).stem}" if env else "") + ".png")
         case = {"scene": name, "kind": info.kind, "gap": info.gap, "step": step_id,
                 "step_number": job.step.number, "figures": figures,
                 "targets": [{"figure": t.figure, "bound": t.bound, "at_most": t.at_most, "text": str(t),
-                             "holds": t.holds(figures[t.figure])} for t in targets],
+                             "holds": t.holds(case_table.judged(figures, t.figure))} for t in targets],
                 "verdict": case_table.verdict(targets, figures), "picture": picture,
                 "render_s": render_s, "truth_s": truth_s}
         mask = (truth["A"] > 0) & (truth["E"] > 0)

@@ -80,7 +80,8 @@ def markdown(meta: dict, cases: list[dict], swimming: list | None = None) -> str
         f"Every step's V against the ray-cast truth (Embree, {meta['samples']} rays per pixel and "
         f"light; under a map, {meta.get('environment_directions', meta['samples'])} of its "
         f"directions from every pixel), {w} x {h} pixels, t = {meta['time']:g} s, each step at its defaults "
-        "(`csm+contact`: step 3 with its preset `contact`, the fix of its contact leak); "
+        "(`csm+contact`: step 3 with its preset `contact`, the fix of its contact leak; "
+        "`env_shadows@sky`: step 6 under the map `sky`, where the scene's own is another); "
         f"{meta['machine']['renderer']}, {meta['machine']['date']}. Figures over the pixels that "
         "receive light (seen, unshadowed irradiance > 0). **leak**: share of the true umbra "
         "(truth V < 0.1) where the step shows V > 0.3; **shadow RMSE**: over pixels where either "
@@ -90,7 +91,8 @@ def markdown(meta: dict, cases: list[dict], swimming: list | None = None) -> str
         "the environment map.",
         "",
         "Each cell: leak / shadow RMSE, and the verdict against the case's targets "
-        "(report: no target).",
+        "(report: no target; a leak over fewer than ten umbra pixels is reported, not judged: "
+        "one pixel of four is 25 %).",
         "",
         "| scene | hard case | " + " | ".join(f"{n} {s}" for n, s in steps) + " |",
         "|---|---|" + "---|" * len(steps),

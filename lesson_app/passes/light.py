@@ -135,4 +135,6 @@ class LightPass(Pass):
                 **knobs.uniforms(),
                 "u_sat_scale": frame.values.get("sat_scale", 1.0),
                 "u_sat_range": frame.values.get("sat_range", (-1.0, 1.0)),
-                "u_block": block}
+                "u_block": block,
+                "u_view_proj": frame.camera["view_proj"],
+                "u_camera_position": tuple(float(x) for x in frame.camera["position"])}
