@@ -5,7 +5,7 @@ accuracy tool holds each method to what its lesson claims and names no step itse
     figure = "leak"          # leak | shadow_rmse | lit_rmse | mean_v_lit (accuracy/metrics.py)
     at_most = 0.10           # or at_least = 0.95; or at_most_times = 1.2 with of = "pcss":
                              # within that many times another step's figure on the same scene
-    on = ["all"]             # the hard scenes' kinds it holds on (accuracy/cases.py KINDS)
+    on = ["all"]             # the hard scenes' kinds it holds on (KINDS below)
     except = ["contact"]     # and not on these
     preset = "contact"       # optional: the step under one of its presets (a case of its own)
     maps = ["stage", "sky"]  # an environment step: also under these maps, each a case

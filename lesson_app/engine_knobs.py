@@ -34,6 +34,11 @@ ENGINE_KNOBS = {
     "merge_error": EngineKnob("float", reader="renderer.py (how coarsely the rest is merged)"),
     "cut_error": EngineKnob("float", reader="renderer.py (the split's wide bright lights cut, lights/light_groups.py)"),
     "light_budget": EngineKnob("bool", reader="renderer.py (each light's map size and M, lights/budget.py)"),
+    # What a per-light budget sets for each light (lights/budget.py) and a blur's kernel reads.
+    "M": EngineKnob("int", reader="renderer.py, lights/budget.py (each light's Fourier terms)"),
+    "blocker_M": EngineKnob("int", reader="renderer.py, lights/budget.py (each light's blocker terms)"),
+    "kernel": EngineKnob("int", reader="passes/filters.py (the blur's width; its signature)"),
+    "kernel_shape": EngineKnob("enum", ("box", "gaussian"), "passes/filters.py (the blur's weights; its signature)"),
 }
 
 

@@ -1,4 +1,4 @@
-"""A frame as a graph of passes (shared/DESIGN.md), in the manner of a render graph: built from
+"""A frame as a graph of passes (docs/passes.md), in the manner of a render graph: built from
 what the scene contains and what the step shows (Renderer.passes), checked, pruned to what
 reaches the picture, and cached across frames, resource by resource.
 

@@ -1,6 +1,6 @@
 """Knobs: each is declared once, in a step's TOML, and everything else reads that declaration:
 the CLI's `--set name=value`, validation, the shader uniform `u_<name>`, the window's widget and
-the benchmark's sweep axis (shared/DESIGN.md, "Each knob is declared once")."""
+the benchmark's sweep axis (docs/adding_a_step.md)."""
 
 from __future__ import annotations
 

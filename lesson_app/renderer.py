@@ -23,6 +23,7 @@ from lesson_app.passes.base import Frame, Pass
 from lesson_app.passes.basis import BasisPass
 from lesson_app.passes.filters import FilterPass
 from lesson_app.passes.compose import ComposePass
+from lesson_app.passes.context import PassContext
 from lesson_app.passes.depth import DepthPass
 from lesson_app.passes.gbuffer import GBufferPass
 from lesson_app.passes.hard_batch import BatchDepthPass, BatchLightPass, batches
@@ -57,6 +58,7 @@ class Renderer:
         self.env_cache = EnvironmentCache()
         self._groups = None  # (split, knob values, its LightGroups): grouped once per split
         self.graph = FrameGraph(cache)
+        self.context = PassContext(self)  # all a pass sees of the renderer
         self.scene = scene
         self.size = tuple(size)
         self.boxes = scene_boxes(scene)  # what the light frusta are fitted to
@@ -131,6 +133,10 @@ class Renderer:
     def shader_files(self) -> set:
         return {f for p in self._programs.values() for f in p.extra["files"]}
 
+    def live_uniforms(self) -> set[str]:
+        """Every uniform the programs built so far read (the compiler drops the others)."""
+        return {name for prog in self._programs.values() for name in prog}
+
     # -- per-frame helpers ----------------------------------------------------------------------
     def bind_textures(self, prog, frame: Frame, units: dict[str, str]) -> None:
         """Bind the running pass's resources to sampler uniforms, one unit each. A sampler whose
@@ -191,12 +197,12 @@ class Renderer:
         shadow passes (when it casts shadows: depth map, basis, filter) and its visibility and
         shading, which reads what the last of them wrote (and the depth map); the composition.
         And the passes the step names that the scene does not call for, as (name, kind, why)."""
-        out = [GBufferPass(self)]
+        out = [GBufferPass(self.context)]
         skipped = []
         inset = None  # the debug view's shadow map: the first shadowed light's
         batched = self._batches  # this frame's batches of hard lights (render: Renderer.batched)
         for b in batched:
-            out += [BatchDepthPass(self, b), BatchLightPass(self, b, first=(len(out) == 1))]
+            out += [BatchDepthPass(self.context, b), BatchLightPass(self.context, b, first=(len(out) == 1))]
             for light in b.lights:
                 why = "hard light" if light.hard else "budget: too little light for a soft shadow"
                 skipped += [(f"{k}[{light.name}]", k, f"{why}: " + (
@@ -219,16 +225,16 @@ class Renderer:
                             for k in kinds if k != "depth"]
                 kinds = ["depth"]
                 program = {"vert": "common/fullscreen.vert", "frag": self.step.shaders["exact"]}
-            shadow = [PER_LIGHT[kind](self, light) for kind in kinds]
+            shadow = [PER_LIGHT[kind](self.context, light) for kind in kinds]
             out += shadow
             reads = {name for p in shadow[-1:] for name in p.output_names} | (
                 {"shadow_map"} if shadow else set())
             if shadow and inset is None:
                 inset = light.name
-            out.append(LightPass(self, light, first=(len(out) == 1 + len(shadow)), program=program,
+            out.append(LightPass(self.context, light, first=(len(out) == 1 + len(shadow)), program=program,
                                  reads=tuple(sorted(reads)),
                                  area=program is self.step.program and not light.hard))
-        out.append(ComposePass(self, inset_light=inset, lit=bool(lights)))
+        out.append(ComposePass(self.context, inset_light=inset, lit=bool(lights)))
         return out, skipped
 
     def batched(self, lights: list) -> list:
@@ -380,7 +386,7 @@ class Renderer:
                     self.geometry.bands = (rows, lambda name=p.name: stop(f"within {name}"))
                 try:
                     with self.gpu.timer.measure(p.name, frame.ms), frame.running(p):
-                        p.run(frame)
+                        p.run(self.context, frame)
                 finally:
                     self.pass_uniforms[p.name], self._using = self._using, None
                     self.geometry.bands = None

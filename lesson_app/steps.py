@@ -21,7 +21,7 @@ from lesson_app.passes.base import STEP_PASSES
 from lesson_app.tomlio import load_toml, loads_toml
 
 _FIELDS = {"id", "title", "slide", "summary", "notice", "lesson", "extends", "drop", "program",
-           "passes", "knobs", "choices", "defaults", "presets", "basis", "accuracy"}
+           "passes", "knobs", "choices", "defaults", "presets", "basis", "accuracy", "compare"}
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,9 @@ class Step:
     # Its accuracy targets on the hard scenes ([[accuracy]], lesson_app/accuracy_targets.py):
     # its own, not inherited.
     accuracy: tuple = ()
+    # The side-by-side it opens (the window's C): pairs of step ids (left, right), the first
+    # whose two steps are loaded; none: the step beside its neighbour.
+    compare: tuple[tuple[str, str], ...] = ()
 
     def basis_layout(self, values) -> basis_layout.Layout:
         """The basis images' layout for these knob values (a KnobValues or a dict)."""
@@ -151,7 +154,17 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
                 program=program, passes=tuple(raw["passes"]), knobs=knobs,
                 presets=presets, path=path, shaders=shaders, basis=basis,
                 accuracy=accuracy_targets.parse(where, raw.get("accuracy"), presets, "split" in raw["passes"]),
+                compare=_compare(where, raw.get("compare", [])),
                 summary=" ".join(str(raw.get("summary", "")).split()))
+
+
+def _compare(where: str, pairs) -> tuple[tuple[str, str], ...]:
+    """`compare = [["pcf", "csm"], ...]`: each a pair of step ids (checked once all steps are
+    loaded: a later step may be named)."""
+    if not isinstance(pairs, list) or not all(
+            isinstance(p, list) and len(p) == 2 and all(isinstance(i, str) and i for i in p) for p in pairs):
+        raise LessonError(f"{where}: compare must be a list of [left, right] step-id pairs")
+    return tuple((a, b) for a, b in pairs)
 
 
 # The shaders a step's frame runs besides its own visibility program, by role, and the pass of
@@ -258,11 +271,11 @@ def step_from_text(file_name: str, text: str) -> Step:
     return _parse(resources.steps_dir() / file_name, loads_toml(text, file_name), loaded)
 
 
-_load_all = lru_cache(maxsize=None)(read_steps)
+load_all = lru_cache(maxsize=None)(read_steps)
 
 
 def all_steps() -> tuple[Step, ...]:
-    return _load_all(resources.steps_dir())
+    return load_all(resources.steps_dir())
 
 
 def get_step(name: str) -> Step:

@@ -22,7 +22,7 @@ def _knob_text(knobs) -> str:
     return ", ".join(f"{k}={v}" for k, v in knobs.values.items())
 
 
-def _csm_pictures(folder, scene, size, time, md, tiles) -> list[Path]:
+def csm_pictures(folder, scene, size, time, md, tiles) -> list[Path]:
     """PCF | CSM side by side, and the ringing of the series against M (no damping)."""
     from lesson_app.compare import render_compare
     from lesson_app.steps import get_step
@@ -123,7 +123,7 @@ def _write_pictures(folder, scene, the_scene, size_wh, time, gpu) -> list[Path]:
             md += [f"| total | {result.total_ms:.2f} |", ""]
     ids = {s.id for s in all_steps()}
     if {"pcf", "csm"} <= ids:
-        written += _csm_pictures(folder, scene, size_wh, time, md, tiles)
+        written += csm_pictures(folder, scene, size_wh, time, md, tiles)
     images.save_png(folder / "contact_sheet.png", contact_sheet(tiles))
     (folder / "index.md").write_text("\n".join(md) + "\n", encoding="utf-8")
     written += [folder / "contact_sheet.png", folder / "index.md"]

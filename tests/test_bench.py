@@ -441,8 +441,7 @@ def test_each_light_s_passes_read_its_own_budget(gpu):
         assert (view["shadow_map_size"], view["M"]) == (plan[light.name].shadow_map_size, plan[light.name].M)
     # The depth passes drew each soft light's map at its own size (the pool keeps each size it
     # drew); the hard ones are drawn in the batch's atlas, each at its own size too.
-    drawn = {spec[1][0] for spec, _ in [r.pool._textures["shadow_map"]]}
-    drawn |= {spec[1][0] for spec in r.pool._aside.get("shadow_map", {})}
+    drawn = r.pool.sizes("shadow_map")
     assert drawn == {b.shadow_map_size for b in plan.values() if not b.hard}
     batch = next(p.light for p, status, _ in result.passes if p.name == "depth[batch]")
     assert {l.name: size for l, size in zip(batch.lights, batch.sizes)} == \
@@ -506,11 +505,11 @@ def test_the_report_s_numbers_are_results_json_s(quick):
     doc = json.loads((out / "results.json").read_text(encoding="utf-8"))
     text = (out / "report.md").read_text(encoding="utf-8")
     for row in doc["rows"]:
-        assert (f"| {row['method']} | {report._params(row)} | {row['lights']} | {row['gpu_ms']:.1f} | "
+        assert (f"| {row['method']} | {report.params_text(row)} | {row['lights']} | {row['gpu_ms']:.1f} | "
                 f"{row['gpu_ms_lo']:.1f}-{row['gpu_ms_hi']:.1f} |") in text, row["method"]
     assert report_comparisons.who_wins(doc, doc["comparisons"]) in text
     for entry in doc["comparisons"]["targets"]:
-        assert report_comparisons._winner_text(entry) in text
+        assert report_comparisons.winner_text(entry) in text
     for cost in doc["comparisons"]["marginal"]:
         assert f"| {cost['light']} |" in text and f"{cost['total']['per_light_ms']:.2f}" in text
     # The crops the report shows exist.

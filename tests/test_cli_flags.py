@@ -20,13 +20,13 @@ def sat_builds(monkeypatch):
     """gpu.compute as each summed-area table is built: True where the compute shaders build it,
     False where the fragment-shader doubling does."""
     seen = []
-    build = FilterPass._sat
+    build = FilterPass.summed_area_table
 
-    def spy(self, frame):
-        seen.append(self.r.gpu.compute)
-        return build(self, frame)
+    def spy(self, ctx, frame):
+        seen.append(ctx.gpu.compute)
+        return build(self, ctx, frame)
 
-    monkeypatch.setattr(FilterPass, "_sat", spy)
+    monkeypatch.setattr(FilterPass, "summed_area_table", spy)
     return seen
 
 
@@ -52,7 +52,7 @@ def test_no_compute_reaches_the_single_step_render_and_ends_with_it(gpu, tmp_pat
 def test_walkthrough_no_compute_reaches_its_compare_picture(gpu, tmp_path, sat_builds, monkeypatch):
     """The walkthrough's per-step pictures and its PCF | CSM picture, all without compute."""
     compare_builds = []
-    picture = walkthrough._csm_pictures
+    picture = walkthrough.csm_pictures
 
     def csm_pictures(*args, **kw):
         start = len(sat_builds)
@@ -61,7 +61,7 @@ def test_walkthrough_no_compute_reaches_its_compare_picture(gpu, tmp_path, sat_b
         finally:
             compare_builds.extend(sat_builds[start:])
 
-    monkeypatch.setattr(walkthrough, "_csm_pictures", csm_pictures)
+    monkeypatch.setattr(walkthrough, "csm_pictures", csm_pictures)
     # Only the steps the compare picture needs, with their default knobs (CSM filters by SAT).
     steps = tuple(s for s in all_steps() if s.id in ("pcf", "csm"))
     monkeypatch.setattr(walkthrough, "all_steps", lambda: steps)

@@ -9,6 +9,7 @@ import re
 from pathlib import Path
 
 import lesson_app
+from lesson_app.steps import all_steps
 
 ROOT = Path(lesson_app.__file__).parent
 
@@ -82,6 +83,25 @@ def test_no_private_name_is_imported_from_another_module():
     assert private == []
 
 
+def test_no_private_attribute_is_read_from_outside_its_class():
+    """`module._name` or `obj._name` in the engine is another module's or object's inside: only
+    `self._x` and `cls._x` (and super()'s, and IPython's `_repr_*_` protocol) may be read."""
+    found = []
+    for module, path in _modules().items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not (isinstance(node, ast.Attribute) and node.attr.startswith("_")) or node.attr.startswith("__"):
+                continue
+            owner = node.value
+            if isinstance(owner, ast.Name) and owner.id in ("self", "cls"):
+                continue
+            if isinstance(owner, ast.Call) and isinstance(owner.func, ast.Name) and owner.func.id == "super":
+                continue
+            if node.attr.startswith("_repr_") and node.attr.endswith("_"):
+                continue
+            found.append(f"{module}:{node.lineno}: {ast.unparse(node)}")
+    assert found == []
+
+
 def test_only_the_light_model_switches_on_a_lights_type():
     """Whatever differs between light types is a method or attribute of its class
     (lights/types.py): its frustum, uniforms, extent and ray-cast samples."""
@@ -90,3 +110,67 @@ def test_only_the_light_model_switches_on_a_lights_type():
              for i, line in enumerate(p.read_text().splitlines(), 1)
              if switch.search(line) and "light" in line.lower()]
     assert found == []
+
+
+def test_nothing_cites_a_file_outside_the_repository():
+    """The lecture and the design the code follows are the project's own (docs/lecture.md and
+    the docs beside it): no source, step, shader, test or document points outside the checkout."""
+    root = Path(__file__).resolve().parent.parent
+    outside = re.compile(r"(?<![\w/.])(\.\./)+shared/|(?<![\w/])shared/(LECTURE|DESIGN)\.md")
+    found = []
+    for folder, patterns in (("lesson_app", ("*.py",)), ("tests", ("*.py",)), ("steps", ("*.toml",)),
+                             ("glsl", ("*.glsl", "*.frag", "*.vert", "*.comp", "*.geom")),
+                             ("docs", ("*.md", "*.ipynb"))):
+        for pattern in patterns:
+            for path in (root / folder).rglob(pattern):
+                if path.name == "test_code_structure.py":
+                    continue
+                for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+                    if outside.search(line):
+                        found.append(f"{path.relative_to(root)}:{n}")
+    for n, line in enumerate((root / "README.md").read_text(encoding="utf-8").splitlines(), 1):
+        if outside.search(line):
+            found.append(f"README.md:{n}")
+    assert not found, found
+    lecture = (root / "docs" / "lecture.md").read_text(encoding="utf-8")
+    for slide in sorted({s.slide for s in all_steps() if not s.slide.startswith("after")}):
+        for part in slide.split("-"):
+            assert f"[{part}]" in lecture, f"docs/lecture.md has no section for slide {part}"
+
+
+def _knob_names_read(path: Path, names: set) -> set:
+    """The knob names a module reads or sets by name: `x["name"]`, `x.get("name")`,
+    `"name" in x`, `knobs_read=(...)` and dict keys."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Subscript) and isinstance(node.slice, ast.Constant):
+            found.add(node.slice.value)
+        elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "get"
+              and node.args and isinstance(node.args[0], ast.Constant)):
+            found.add(node.args[0].value)
+        elif isinstance(node, ast.Compare) and isinstance(node.left, ast.Constant) and any(
+                isinstance(o, (ast.In, ast.NotIn)) for o in node.ops):
+            found.add(node.left.value)
+        elif isinstance(node, ast.keyword) and node.arg == "knobs_read" and isinstance(node.value, ast.Tuple):
+            found |= {e.value for e in node.value.elts if isinstance(e, ast.Constant)}
+        elif isinstance(node, ast.Dict):
+            found |= {k.value for k in node.keys if isinstance(k, ast.Constant)}
+    return {f for f in found if isinstance(f, str) and f in names}
+
+
+def test_the_engine_reads_the_knobs_its_table_names_and_no_others():
+    """engine_knobs.ENGINE_KNOBS is complete: every knob name the engine's modules (passes,
+    lights, GPU, scene, reference, renderer, graph, jobs) read or set is in it, so that a step
+    declaring one is checked against what the engine expects; and each entry is read somewhere."""
+    from lesson_app.engine_knobs import ENGINE_KNOBS
+
+    names = set().union(*[set(s.knobs) for s in all_steps()]) | set(ENGINE_KNOBS)
+    engine = [*ROOT.glob("passes/*.py"), *ROOT.glob("lights/*.py"), *ROOT.glob("gpu/*.py"),
+              *ROOT.glob("scene/*.py"), *ROOT.glob("reference/*.py"),
+              ROOT / "renderer.py", ROOT / "graph.py", ROOT / "headless.py"]
+    read = {}
+    for path in engine:
+        for name in _knob_names_read(path, names):
+            read.setdefault(name, []).append(path.name)
+    assert {n: r for n, r in read.items() if n not in ENGINE_KNOBS} == {}
+    assert set(ENGINE_KNOBS) <= set(read), set(ENGINE_KNOBS) - set(read)

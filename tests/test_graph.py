@@ -185,7 +185,7 @@ def test_the_shadow_map_inset_shows_the_first_shadowed_light(gpu, tmp_path):
         compose = next(p for p, _, _ in frame.ran if p.kind == "compose")
         assert ("shadow_map", "key") in compose.inputs
         assert ("shadow_map", "torus_spot") not in compose.inputs
-        maps = {name: tex for name, (_, tex) in r.pool._textures.items() if name.startswith("shadow_map[")}
+        maps = {name: tex for name, tex in r.pool.held().items() if name.startswith("shadow_map[")}
         assert set(maps) == {"shadow_map[key]", "shadow_map[torus_spot]"}
         assert frame.resource("shadow_map", "key") is maps["shadow_map[key]"]
         assert frame.targets["shadow_map"] is maps["shadow_map[torus_spot]"]  # the last light's
@@ -209,7 +209,7 @@ class _Probe:
         probe = self
 
         class ProbePass(Pass):
-            def run(self, frame):
+            def run(self, ctx, frame):
                 probe.ran = True
                 for name in reads:
                     frame.targets[name]

@@ -214,7 +214,7 @@ test_every_numeric_field_of_the_scene_format = with_examples(SCENE_CASES, _scene
 
 def test_every_numeric_key_of_the_scene_format_is_declared():
     words = {"name", "shape", "file", "casts_shadows", "animation", "type", "map", "kind"}
-    keys = {"objects": scene_format._OBJECT_KEYS, "lights": scene_format._LIGHT_KEYS,
+    keys = {"objects": scene_format.OBJECT_KEYS, "lights": scene_format.LIGHT_KEYS,
             "camera": {"position", "target", "up", "fov"}, "top": {"background", "ambient"},
             "animation": {"axis", "speed", "amplitude", "frequency"}}
     for group, allowed in keys.items():

@@ -88,7 +88,7 @@ def test_a_control_re_renders_and_a_preset_sets_its_knobs():
 
 def test_a_bad_value_is_refused_with_the_declarations_words():
     view = show("pcf", size=SIZE)
-    view._on_control("kernel", 4)
+    view.on_control("kernel", 4)
     assert "must be odd" in view.message.value and view.live.value("kernel") == 7
 
 

@@ -67,7 +67,7 @@ def sat_harness():
     gpu = headless.shared_gpu()
     job = headless.Job.make("csm", "default", (8, 8), 0.0, ["filter=sat"])
     renderer = Renderer(gpu, job.scene, job.step, job.knobs, job.size)
-    yield gpu, renderer, FilterPass(renderer, job.scene.lights[0])
+    yield gpu, renderer, FilterPass(renderer.context, job.scene.lights[0])
     renderer.release()
 
 
@@ -80,7 +80,7 @@ def _table(gpu, renderer, filt, image, compute):
     saved, gpu.compute = gpu.compute, compute and gpu.ctx.version_code >= 430
     try:
         with frame.running(filt):
-            filt._sat(frame)
+            filt.summed_area_table(renderer.context, frame)
         table = np.frombuffer(frame.targets["sat"].read(), np.uint32).reshape(h, w, 4).copy()
     finally:
         gpu.compute = saved

@@ -35,7 +35,7 @@ def test_a_copy_of_the_tables_goes_stale_when_a_knob_is_added(tmp_path):
     with open(folder / "02_pcf.toml", "a", encoding="utf-8") as f:
         f.write('\n[[knobs]]\nname = "rotate"\ntype = "bool"\ndefault = false\n'
                 'help = "rotate the kernel per pixel"\n')
-    edited = steps_module._load_all(folder)
+    edited = steps_module.load_all(folder)
     table = steps_command.knobs_table(edited)
     assert "| `rotate` | 2 | bool | `false` |  | rotate the kernel per pixel |" in table
     assert steps_command.between(README.read_text(encoding="utf-8"), "knobs") != table

@@ -1,4 +1,4 @@
-"""The environment map's split into area lights (shared/LECTURE.md section 1): exact cover,
+"""The environment map's split into area lights (docs/lecture.md, slide 2.2): exact cover,
 energy kept, the slide's growth rule, the sun, black maps, median cut, the irradiance the lights
 give, the cache, and `lesson-app split-env`."""
 
@@ -142,7 +142,7 @@ def test_median_cut_matches_the_greedy_light_count_and_cuts_at_the_energy_median
         assert len(split_env(env, t, "median_cut").lights) == len(split_env(env, t).lights)
     # On the white map, 8 lights a face: 3 halvings of each face, into regions of equal energy
     faces = split_module.split_faces(builtin("white"))
-    rects = split_module._median_cut(faces, 48)
+    rects = split_module.cut_faces(faces, 48)
     energy = [faces[f].lum[y0:y1, x0:x1].sum() for f, (x0, y0, x1, y1) in rects]
     assert len(rects) == 48 and max(energy) / min(energy) < 1.1
 
@@ -227,7 +227,7 @@ def test_the_picture_fills_each_light_with_its_radiance():
     img = split_picture.picture(env, s)
     lights = img[img.shape[0] // 2 + 8:]  # the lower cross: the lights
     grey = split_picture.tonemap(np.ones(3), split_picture.exposure_for(env))
-    inside = (lights != split_picture._OUTLINE).any(-1) & (lights != 48).any(-1)
+    inside = (lights != split_picture.OUTLINE).any(-1) & (lights != 48).any(-1)
     assert inside.mean() > 0.3 and (lights[inside] == grey).all()
 
 

@@ -168,8 +168,7 @@ def test_penumbra_widens_away_from_the_contact(gpu, tmp_path):
 
 
 def test_light_size_zero_is_step_one(gpu):
-    # The map's test alone: the screen's march (below) sees what the map does not.
-    soft, _ = render("default", ["light_size=0", "screen_contact=0"])
+    soft, _ = render("default", ["light_size=0"])  # the exact test, no screen march (a hard light's)
     hard, _ = render("default", ["shadow_map_size=512"], step="shadow_map")  # step 4's map size
     assert np.abs(soft.outputs["V"] - hard.outputs["V"]).max() <= 1e-3
     skipped = {p.kind for p, status, _ in soft.passes if status == "skipped"}

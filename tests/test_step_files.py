@@ -4,11 +4,12 @@ its uniform is live in one of the programs the step's frame runs, or the engine 
 
 import pytest
 
+from lesson_app import resources
 from lesson_app.errors import LessonError
 from lesson_app.headless import Job, shared_gpu
 from lesson_app.knobs import KnobValues
 from lesson_app.renderer import Renderer
-from lesson_app.steps import _load_all, all_steps, get_step
+from lesson_app.steps import load_all, all_steps, get_step
 
 BASE = """id = "{id}"
 title = "t"
@@ -32,11 +33,11 @@ key = "{key}"
 def _load(tmp_path, files: dict[str, str]):
     for name, text in files.items():
         (tmp_path / name).write_text(text)
-    _load_all.cache_clear()
+    load_all.cache_clear()
     try:
-        return _load_all(tmp_path)
+        return load_all(tmp_path)
     finally:
-        _load_all.cache_clear()
+        load_all.cache_clear()
 
 
 def test_two_knobs_on_one_key_are_refused_naming_both(tmp_path):
@@ -131,7 +132,7 @@ def test_every_knob_a_step_shows_is_read(step_id, monkeypatch):
         r = Renderer(gpu, job.scene, step, knobs, job.size)
         try:
             r.render(job.time)
-            live = {name for prog in r._programs.values() for name in prog}
+            live = r.live_uniforms()
         finally:
             r.release()
         read |= knobs.values.read | {n for n in step.knobs if f"u_{n}" in live}
@@ -259,3 +260,20 @@ def test_the_basis_layout_is_declared_and_checked_at_load(tmp_path):
         assert "01_a.toml" in str(e.value)
     with pytest.raises(LessonError, match="needs a \\[basis\\] table"):
         _load(tmp_path, {"01_a.toml": head})
+
+
+def test_the_comparisons_a_step_opens_are_its_files():
+    """C's pairs come from each step's `compare`: every id a shipped step names is a shipped
+    step, the lecture's steps each name theirs, and a malformed one is refused at load."""
+    from lesson_app.steps import all_steps, step_from_text
+
+    ids = {s.id for s in all_steps()}
+    for step in all_steps():
+        for pair in step.compare:
+            assert set(pair) <= ids and step.id in pair, (step.id, pair)
+    assert [s.id for s in all_steps() if s.compare] == [
+        "shadow_map", "pcf", "csm", "filter_size", "env_split", "env_shadows"]
+    text = (resources.steps_dir() / "02_pcf.toml").read_text()
+    for bad in ('compare = "csm"', 'compare = [["pcf"]]', 'compare = [["pcf", 3]]'):
+        with pytest.raises(LessonError, match="compare must be"):
+            step_from_text("02_pcf.toml", text.replace('compare = [["pcf", "csm"]]', bad))

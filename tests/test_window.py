@@ -181,7 +181,7 @@ def test_split_view_opens_the_comparison_of_the_step_chosen(open_app):
     press(app, glfw.KEY_C)  # PCF is compared with what the next slide adds: CSM
     frame(app)
     assert (app.left.step.id, app.right.step.id) == ("pcf", "csm")
-    app._title_at = 0.0
+    app.title_at = 0.0
     frame(app)
     assert f"2 {get_step('pcf').title} | 3 {get_step('csm').title}" in app.title
     shown = {}
@@ -620,7 +620,7 @@ def test_a_broken_shader_keeps_the_window_and_the_last_good_program(open_app, gl
     assert np.array_equal(broken[below], good[below])
     assert f"banner:{app.shader_error}" in app.panel.shown
     assert (broken[2, :, 0] > 100).all() and (broken[2, :, 1:] < 60).all()  # red, edge to edge
-    app._title_at = 0.0
+    app.title_at = 0.0
     frame(app)
     assert "SHADER ERROR" in app.title
     press(app, glfw.KEY_H)

@@ -115,7 +115,7 @@ def test_a_step_file_edited_while_the_window_runs_takes_effect(open_app, steps_c
     assert f"banner:{app.step_error}" in app.panel.shown
     assert s.step.knobs["kernel"].default == 3 and not app.should_close
     assert np.array_equal(still[below], frame(app)[below])
-    app._title_at = 0.0
+    app.title_at = 0.0
     frame(app)
     assert "STEP FILE ERROR" in app.title
     path.write_text(source)  # fixed: the error goes, the step is as shipped again

@@ -17,9 +17,20 @@ uniform mat4 u_inv_view_proj;
 uniform vec3 u_camera_position;
 uniform vec3 u_background;
 uniform float u_ambient;
-uniform int u_debug_view;  // 0 none, 1 shadow-map inset, 2 visibility
+// The enum knobs `debug_view` and `tonemap` as every step's program gets them: the index of the
+// choice and each choice's #define (knobs.py). A step without the knob shows no debug view and
+// no tone map: u_ 0, and its other choices' names match nothing.
+uniform int u_debug_view;  // none, the shadow map inset, V
 uniform float u_exposure;  // stops
-uniform int u_tonemap;  // 0 none (clamp), 1 Reinhard, 2 ACES (Narkowicz's fit)
+uniform int u_tonemap;  // none (clamp), Reinhard, ACES (Narkowicz's fit)
+#ifndef DEBUG_VIEW_NONE
+#define DEBUG_VIEW_SHADOW_MAP -1
+#define DEBUG_VIEW_VISIBILITY -1
+#endif
+#ifndef TONEMAP_NONE
+#define TONEMAP_REINHARD -1
+#define TONEMAP_ACES -1
+#endif
 layout(location = 0) out vec4 out_color;
 layout(location = 1) out vec4 out_display;
 
@@ -29,8 +40,8 @@ vec3 view_direction() {
 }
 
 vec3 tonemap(vec3 x) {
-    if (u_tonemap == 1) return x / (1.0 + x);
-    if (u_tonemap == 2) return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+    if (u_tonemap == TONEMAP_REINHARD) return x / (1.0 + x);
+    if (u_tonemap == TONEMAP_ACES) return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
     return x;
 }
 
@@ -50,8 +61,8 @@ void main() {
         border = u_show_split == 1 && texture(u_env_borders, dir).r > 0.5;
     }
     vec3 rgb = (pos.w < 0.5) ? background : texture(u_radiance, v_uv).rgb + u_ambient * albedo;
-    if (u_debug_view == 2 && pos.w > 0.5) rgb = vec3(v);
-    if (u_debug_view == 1) {
+    if (u_debug_view == DEBUG_VIEW_VISIBILITY && pos.w > 0.5) rgb = vec3(v);
+    if (u_debug_view == DEBUG_VIEW_SHADOW_MAP) {
         // The light's depth map, in the lower-left third of the frame (1 = far, white).
         vec2 frame = vec2(textureSize(u_radiance, 0));
         float side = min(frame.x, frame.y) / 3.0;

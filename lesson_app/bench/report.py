@@ -131,7 +131,7 @@ def _fmt(v, digits=3) -> str:
     return str(v)
 
 
-def _params(row: dict) -> str:
+def params_text(row: dict) -> str:
     return ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
                      for k, v in row["params"].items())
 
@@ -210,7 +210,7 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
     for target, (best, ratio) in targets.items():
         for method, row in best.items():
             lines.append(f"| {target:g} | {method} | " + (
-                f"{_params(row)} | {row['gpu_ms']:.1f} | {row['rmse']:.4f} |" if row else
+                f"{params_text(row)} | {row['gpu_ms']:.1f} | {row['rmse']:.4f} |" if row else
                 "**not reached** | - | - |"))
     lines += ["", "| RMSE of V | lecture's method / brute force | |", "|---:|---:|---|"]
     lines += [f"| {t:g} | {_fmt(r.value)} | {r.detail} |" for t, (_, r) in targets.items()]
@@ -226,7 +226,7 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
             passes = ", ".join(f"{k} {v:.1f}" for k, v in row["pass_ms"].items())
             seeds = (f"{row['rmse_lo']:.4f}-{row['rmse_hi']:.4f} ({row['seeds']} seeds)"
                      if row.get("seeds", 1) > 1 else "")
-            lines.append(f"| {row['method']} | {_params(row)} | {row['lights']} | {row['gpu_ms']:.1f} | "
+            lines.append(f"| {row['method']} | {params_text(row)} | {row['lights']} | {row['gpu_ms']:.1f} | "
                          f"{row.get('gpu_ms_lo', row['gpu_ms']):.1f}-{row.get('gpu_ms_hi', row['gpu_ms']):.1f} | "
                          f"{row['wall_ms']:.1f} | {passes} | {row['rmse']:.4f} | {seeds} | {row['max_err']:.3f} | "
                          f"{row['frac_off']:.3f} | {row['rgb_rmse']:.4f} | {row.get('flip_mean', 0):.4f} | "
@@ -236,7 +236,7 @@ def markdown(meta: dict, rows: list, ratios: list, targets: dict, static: list,
         lines.append("")
     if skipped:
         lines += ["Not measured:", ""]
-        lines += [f"- {method} ({_params({'params': p})}): {why}" for method, p, why in skipped]
+        lines += [f"- {method} ({params_text({'params': p})}): {why}" for method, p, why in skipped]
         lines.append("")
     return "\n".join(lines)
 

@@ -31,7 +31,7 @@ def _params(row: dict | None) -> str:
     return ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row["params"].items())
 
 
-def _winner_text(entry: dict) -> str:
+def winner_text(entry: dict) -> str:
     lec, bf = entry["lecture"], entry["brute_force"]
     if lec is None and bf is None:
         return "neither reaches it"
@@ -54,7 +54,7 @@ def who_wins(meta: dict, comparison: dict) -> str:
     parts = [f"On {m['renderer']}, {m['cpu_count']} CPUs, {meta['size'][0]}x{meta['size'][1]}, "
              f"environment map `{meta['env']}`, times the median of {meta.get('repeats', 1)} "
              "interleaved repeats (their range in brackets): "]
-    parts.append("; ".join(f"at RMSE of V <= {e['target']:g}, {_winner_text(e)}" for e in comparison["targets"]) + ".")
+    parts.append("; ".join(f"at RMSE of V <= {e['target']:g}, {winner_text(e)}" for e in comparison["targets"]) + ".")
     marginal = {c["method"]: c for c in comparison["marginal"]}
     hard = marginal.get("brute_force-median_cut")
     soft = marginal.get(LECTURE_METHOD)
@@ -104,8 +104,8 @@ def markdown(meta: dict, comparison: dict, crops: dict) -> list[str]:
                          f"| {e['target']:g} | {method} | **not reached** | - | - | - | - | - | - |")
     lines += ["", "| RMSE of V | step 6 / the fastest brute force | verdict |", "|---:|---:|---|"]
     for e in comparison["targets"]:
-        lines.append(f"| {e['target']:g} | {e['ratio']:.2f} | {_winner_text(e)} |" if e["ratio"] is not None
-                     else f"| {e['target']:g} | - | {_winner_text(e)} |")
+        lines.append(f"| {e['target']:g} | {e['ratio']:.2f} | {winner_text(e)} |" if e["ratio"] is not None
+                     else f"| {e['target']:g} | - | {winner_text(e)} |")
     eq = comparison["equal_time"]
     if eq["budget_ms"]:
         ref = eq["reference"]

@@ -74,11 +74,11 @@ def run(args) -> dict:
     about = machine(gpu)
     # The successors group's timing (frames in turns) and figures (one shared region beside
     # each method's own), so that the two groups' tables measure alike.
-    timings = successors._time(jobs[scenes[0]], gpu, config)
+    timings = successors.time_steps(jobs[scenes[0]], gpu, config)
     figures, truths = {}, {}
     for scene in scenes:
-        vs = [successors._visibility(job, gpu, config.samples, truths)[0] for job in jobs[scene]]
-        figures[scene] = successors._figures(vs, truths[scene])
+        vs = [successors.visibility(job, gpu, config.samples, truths)[0] for job in jobs[scene]]
+        figures[scene] = successors.figures_against(vs, truths[scene])
     rows = []
     for i, (name, step_id, extra) in enumerate(METHODS):
         row = {"method": name, "step": step_id, "knobs": list(extra),
@@ -98,7 +98,7 @@ def run(args) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     write_files(folder, {"soft.json": json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n",
                          "soft.md": markdown(meta, rows)})
-    successors._plot(rows, list(scenes), folder / "soft.png", f"{about['renderer']}, timed on {scenes[0]}",
+    successors.plot(rows, list(scenes), folder / "soft.png", f"{about['renderer']}, timed on {scenes[0]}",
                      title="Step 4 against PCSS and moment soft shadows, one area light",
                      bytes_of=lambda row: row["bytes_per_texel"]["total"])
     print(f"wrote soft.json, soft.md and soft.png to {display_path(Path(folder))} ({meta['seconds']:.0f} s)")

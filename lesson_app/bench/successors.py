@@ -70,7 +70,7 @@ def bytes_per_texel(job) -> int:
     return job.step.basis_layout(job.knobs).bytes_per_texel if job.step.basis else DEPTH_BYTES
 
 
-def _time(jobs, gpu, config: Config) -> list[dict]:
+def time_steps(jobs, gpu, config: Config) -> list[dict]:
     """Per method: the median per-pass ms (the passes' own timings, by kind), their sum over the
     shadow passes (the median of the repeats, and its range over them), and the frame's wall
     time; the frames of all methods in turns (bench/measure.time_jobs)."""
@@ -86,7 +86,7 @@ def _time(jobs, gpu, config: Config) -> list[dict]:
     return out
 
 
-def _visibility(job, gpu, samples: int, truths: dict):
+def visibility(job, gpu, samples: int, truths: dict):
     """The method's V and the scene's truth (ray cast once per scene)."""
     from lesson_app import headless
     from lesson_app.reference.truth import reference
@@ -97,7 +97,7 @@ def _visibility(job, gpu, samples: int, truths: dict):
     return headless.render(job, gpu).outputs["V"], truths[key]
 
 
-def _figures(vs: list, truth: dict) -> list[dict]:
+def figures_against(vs: list, truth: dict) -> list[dict]:
     """Each method's figures (accuracy/metrics.py), and its RMSE over one region shared by all
     the methods: where the truth or any method is below lit. The per-method shadow region grows
     with a method's own grey (CSM at M = 4 greys the whole ground, where its error is small):
@@ -150,12 +150,12 @@ def run(args) -> dict:
     jobs = {scene: _jobs(scene, config) for scene in scenes}  # every input checked before a frame
     gpu = headless.shared_gpu()
     about = machine(gpu)
-    timings = _time(jobs[scenes[0]], gpu, config)
+    timings = time_steps(jobs[scenes[0]], gpu, config)
     truths: dict = {}
     figures = {}
     for scene in scenes:
-        vs = [_visibility(job, gpu, config.samples, truths)[0] for job in jobs[scene]]
-        figures[scene] = _figures(vs, truths[scene])
+        vs = [visibility(job, gpu, config.samples, truths)[0] for job in jobs[scene]]
+        figures[scene] = figures_against(vs, truths[scene])
     rows = []
     for i, (name, step_id, extra) in enumerate(METHODS):
         job = jobs[scenes[0]][i]
@@ -176,7 +176,7 @@ def run(args) -> dict:
               "equal_time": best_at_equal(rows, "shadow_ms", scenes[0], tolerance=0.1)}
     meta["seconds"] = round(time.perf_counter() - started, 1)
     folder.mkdir(parents=True, exist_ok=True)
-    _plot(rows, scenes, folder / "successors.png", f"{about['renderer']}, map {config.map_size}^2")
+    plot(rows, scenes, folder / "successors.png", f"{about['renderer']}, map {config.map_size}^2")
     from lesson_app.bench.report import write_files
 
     write_files(folder, {"successors.json": json.dumps({"meta": meta, "rows": rows, **tables}, indent=1) + "\n",
@@ -228,7 +228,7 @@ def markdown(meta: dict, rows: list, tables: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _plot(rows: list, scenes: list, path, subtitle: str,
+def plot(rows: list, scenes: list, path, subtitle: str,
           title: str = "CSM and its filterable successors, one point light",
           bytes_of=lambda row: row["bytes_per_texel"]) -> None:
     """RMSE over the shared shadow region against bytes per texel and against the shadow

@@ -164,6 +164,17 @@ class TexturePool:
             self.ctx.extra = extra
         extra["parking"].use()
 
+    def held(self) -> dict:
+        """Each name's current texture (or buffer): what the frame's passes read."""
+        return {name: obj for name, (_, obj) in self._textures.items()}
+
+    def sizes(self, name: str) -> set[int]:
+        """The widths of every texture kept under `name`, the current one and those set aside
+        for reuse (a frame of lights with maps of several sizes keeps one of each)."""
+        specs = [self._textures[name][0]] if name in self._textures else []
+        specs += list(self._aside.get(name, {}))
+        return {spec[1][0] for spec in specs if spec[0] == "tex"}
+
     def bytes(self) -> int:
         total = 0
         specs = [spec for spec, _ in self._textures.values()]

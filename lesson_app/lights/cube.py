@@ -1,4 +1,4 @@
-"""Environment maps on the CPU: the cube the split works on (shared/LECTURE.md section 1) and its
+"""Environment maps on the CPU: the cube the split works on (docs/lecture.md, slide 2.2) and its
 texel geometry. lights/envmap.py loads and writes them (built-in maps, OpenEXR files).
 
 Cube convention: OpenGL's, so that `faces[i]` uploads as it is to GL cube face i (row 0 is the

@@ -1,4 +1,4 @@
-"""Environment lighting as the renderer sees it (shared/LECTURE.md sections 1 and 5): the map
+"""Environment lighting as the renderer sees it (docs/lecture.md, slides 2.2 and 2.6): the map
 split into area lights once (pre-computation, cached per map, threshold and splitter), and each
 of those lights as a distant area light, a directional light whose angular size comes from its
 solid angle, shaded as Lambertian irradiance L * solid_angle * cos / pi times the albedo."""

@@ -1,7 +1,7 @@
 """A light's shadow frustum, fitted to the receivers the camera sees and the casters between
 them and the light (lights/volumes.py says why not to the scene's bounding box).
 
-Depth convention (shared/LECTURE.md section 2): linear distance to the light along its axis,
+Depth convention (docs/lecture.md, slide 2.3.1): linear distance to the light along its axis,
 normalised to [0, 1] between the frustum's near and far planes: d = (-z_view - near)/(far - near).
 Plane depth rather than radial distance: it is linear across a triangle, so a depth map stores it
 exactly, and the filter-size step's similar triangles are taken along the same axis (PCSS)."""

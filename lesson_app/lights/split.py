@@ -1,4 +1,4 @@
-"""Splitting an environment map into area lights (shared/LECTURE.md section 1), the
+"""Splitting an environment map into area lights (docs/lecture.md, slide 2.2), the
 pre-computation of Annen et al. 2008.
 
 The slides' greedy split, per cube face, until the face is covered:
@@ -120,7 +120,7 @@ class SplitCache:
             rects = [(f.index, r) for f in faces for r in _greedy(f, t)]
         else:  # median cut at the greedy split's light count
             count = len(self.get(env, t, "greedy")[0].lights)
-            rects = _median_cut(faces, count)
+            rects = cut_faces(faces, count)
         self.computed += 1
         lights, dark = [], []
         for face, rect in rects:
@@ -326,10 +326,10 @@ def median_cut(env: EnvMap, count: int) -> list[AreaLight]:
     fewer texels have any), each trimmed to its lit texels: the regions alone, without the
     greedy split's count (brute force's directions, bench/brute_force.py)."""
     faces = split_faces(env)
-    return [faces[f].light(r) for f, r in _median_cut(faces, count) if faces[f].has_energy(r)]
+    return [faces[f].light(r) for f, r in cut_faces(faces, count) if faces[f].has_energy(r)]
 
 
-def _median_cut(faces: list[_Face], count: int) -> list[tuple]:
+def cut_faces(faces: list[_Face], count: int) -> list[tuple]:
     """Debevec 2005 on the cube: [(face, rect)], `count` of them with energy (fewer only when
     there are fewer lit texels), plus the black pieces the cuts leave."""
     heap, done, dark = [], [], []

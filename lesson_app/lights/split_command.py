@@ -1,4 +1,4 @@
-"""`lesson-app split-env`: the pre-computation of shared/LECTURE.md section 1 on its own, its
+"""`lesson-app split-env`: the pre-computation of docs/lecture.md's slide 2.2 on its own, its
 area lights as JSON (and a picture), for a built-in map or an EXR file."""
 
 from __future__ import annotations

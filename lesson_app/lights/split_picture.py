@@ -8,7 +8,7 @@ import numpy as np
 
 from lesson_app.lights.envmap import LUMINANCE, EnvMap, cube_cross
 
-_OUTLINE = np.array([255, 96, 0], np.uint8)  # seen on black and on white alike
+OUTLINE = np.array([255, 96, 0], np.uint8)  # seen on black and on white alike
 _OUTSIDE = -1  # the cross's empty cells
 
 
@@ -47,7 +47,7 @@ def picture(env: EnvMap, split) -> np.ndarray:
     for rgb in (env.faces, approx):
         img = _upscale(cube_cross(tonemap(rgb, k)), scale)
         img[cross_ids == _OUTSIDE] = 48  # grey: black is the map's own
-        img[edge] = _OUTLINE
+        img[edge] = OUTLINE
         rows.append(img)
     gap = np.full((max(2, scale), rows[0].shape[1], 3), 40, np.uint8)
     return np.concatenate([rows[0], gap, rows[1]], axis=0)

@@ -1,6 +1,6 @@
-"""A knob's ipywidgets control, made from its declaration alone (shared/DESIGN.md, "Each knob
-is declared once"): the range, the default, odd and power-of-two rules, the log scale, and the
-one-line help as the tooltip. Only values the knob accepts can be picked."""
+"""A knob's ipywidgets control, made from its declaration in the step file alone: the range,
+the default, odd and power-of-two rules, the log scale, and the one-line help as the tooltip.
+Only values the knob accepts can be picked."""
 
 from __future__ import annotations
 

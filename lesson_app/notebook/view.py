@@ -94,7 +94,7 @@ class StepView:
         self.controls = {}
         for name, knob in live.knobs.items():
             control = control_for(self._shared(name, knob), live.value(name))
-            control.observe(lambda change, n=name: self._on_control(n, change["new"]), names="value")
+            control.observe(lambda change, n=name: self.on_control(n, change["new"]), names="value")
             self.controls[name] = control
         self.preset_buttons = {}
         for name, (step, preset) in live.presets.items():
@@ -144,7 +144,7 @@ class StepView:
         return W.HBox(buttons)
 
     # -- what the controls do -------------------------------------------------------------------
-    def _on_control(self, name, value):
+    def on_control(self, name, value):
         if self._updating:
             return
         try:

@@ -66,7 +66,9 @@ class Pass:
     def output_names(self) -> list[str]:
         return [name for name, _ in self.outputs]
 
-    def run(self, frame: "Frame") -> None:  # pragma: no cover - every pass overrides it
+    def run(self, ctx, frame: "Frame") -> None:  # pragma: no cover - every pass overrides it
+        """Draw the pass's outputs from its inputs; `ctx` (passes/context.py) is all it may use
+        besides the frame."""
         raise NotImplementedError
 
     def target(self, name: str) -> str:

@@ -8,25 +8,23 @@ from lesson_app.passes.base import Pass
 
 
 class BasisPass(Pass):
-    def __init__(self, renderer, light):
+    def __init__(self, ctx, light):
         super().__init__(f"basis[{light.name}]", "basis", (("shadow_map", light.name),),
                          (("basis", light.name),),
-                         knobs_read=("shadow_map_size", *renderer.step.basis.names), light=light)
-        self.r = renderer
+                         knobs_read=("shadow_map_size", *ctx.step.basis.names), light=light)
 
-    def run(self, frame):
-        r = self.r
-        knobs = r.knobs_for(self.light)  # the light's own map size and M, where it has them
+    def run(self, ctx, frame):
+        knobs = ctx.knobs_for(self.light)  # the light's own map size and M, where it has them
         n = int(knobs["shadow_map_size"])
-        layout = r.step.basis_layout(knobs)
-        basis = r.pool.texture(self.target("basis"), (n, n), layout.components, layout.dtype,
+        layout = ctx.step.basis_layout(knobs)
+        basis = ctx.pool.texture(self.target("basis"), (n, n), layout.components, layout.dtype,
                                layers=layout.layers)
-        fbo = r.pool.framebuffer([basis])
+        fbo = ctx.pool.framebuffer([basis])
         fbo.use()
-        prog = r.program({"vert": "common/layered.vert", "geom": "common/layered.geom",
-                          "frag": r.step.shaders["basis"]})
+        prog = ctx.program({"vert": "common/layered.vert", "geom": "common/layered.geom",
+                          "frag": ctx.step.shaders["basis"]})
         set_uniforms(prog, knobs.uniforms())
-        r.bind_textures(prog, frame, {"u_shadow_map": "shadow_map"})
-        r.geometry.layered(prog, layout.layers)
+        ctx.bind_textures(prog, frame, {"u_shadow_map": "shadow_map"})
+        ctx.geometry.layered(prog, layout.layers)
         frame.targets["basis"] = basis
         frame.values["basis_layout"] = layout

@@ -8,42 +8,42 @@ from lesson_app.gpu.geometry import set_uniforms
 from lesson_app.passes.base import Pass
 from lesson_app.passes.light import ACCUMULATORS
 
-_TONEMAPS = {"none": 0, "reinhard": 1, "aces": 2}
 
 
 class ComposePass(Pass):
-    def __init__(self, renderer, inset_light: str | None = None, lit: bool = True):
+    def __init__(self, ctx, inset_light: str | None = None, lit: bool = True):
         """`inset_light`: the light whose shadow map the debug view shows (the first shadowed
         one, the scene's key light), read only while that view is on; `lit`: whether any light
         pass fills the accumulators (else this pass clears them itself)."""
         inset = (("shadow_map", inset_light),) if (
-            inset_light is not None and renderer.knobs.values.get("debug_view") == "shadow_map") else ()
+            inset_light is not None and ctx.knobs.values.get("debug_view") == "shadow_map") else ()
         acc = ACCUMULATORS[:2]
-        env = ("env", "env_borders") if renderer.uses_environment else ()
+        env = ("env", "env_borders") if ctx.uses_environment else ()
         super().__init__("compose", "compose",
                          ("gbuffer_position", "gbuffer_albedo", *(acc if lit else ()), *inset),
                          ("color", "display", *(() if lit else ACCUMULATORS), *env))
-        self.r = renderer
 
-    def run(self, frame):
-        r = self.r
-        out = [r.pool.texture(name, frame.size, 4, "f4") for name in ("color", "display")]
-        fbo = r.pool.framebuffer(out)
-        r.ctx.disable(moderngl.DEPTH_TEST)
+    def run(self, ctx, frame):
+        out = [ctx.pool.texture(name, frame.size, 4, "f4") for name in ("color", "display")]
+        fbo = ctx.pool.framebuffer(out)
+        ctx.gl.disable(moderngl.DEPTH_TEST)
         if "radiance" not in frame.targets:  # a scene without lights: clear the accumulators
-            acc = [r.pool.texture(n, frame.size, 4, "f4") for n in ACCUMULATORS]
-            r.pool.framebuffer(acc).clear(0.0, 0.0, 0.0, 0.0)
+            acc = [ctx.pool.texture(n, frame.size, 4, "f4") for n in ACCUMULATORS]
+            ctx.pool.framebuffer(acc).clear(0.0, 0.0, 0.0, 0.0)
             frame.targets.update(zip(ACCUMULATORS, acc))
-        prog = r.program({"vert": "common/fullscreen.vert", "frag": "common/compose.frag"})
-        knobs = r.knobs.values
+        prog = ctx.program({"vert": "common/fullscreen.vert", "frag": "common/compose.frag"})
+        knobs = ctx.knobs.values
         env = frame.environment
+        # The step's enums as their index among their declared choices, which the shader compares
+        # with the choices' #defines (knobs.py); a step without the knob: 0, its first choice.
+        choice = {n: k.uniform_value(knobs[n]) for n, k in ctx.knobs.knobs.items() if k.type == "enum"}
         uniforms = {
-            "u_background": tuple(r.scene.background),
+            "u_background": tuple(ctx.scene.background),
             # The environment steps are lit by the map alone: no ambient guess on top.
-            "u_ambient": 0.0 if env else r.scene.ambient,
-            "u_debug_view": {"none": 0, "shadow_map": 1, "visibility": 2}[knobs.get("debug_view", "none")],
+            "u_ambient": 0.0 if env else ctx.scene.ambient,
+            "u_debug_view": choice.get("debug_view", 0),
             "u_exposure": float(knobs.get("exposure", 0.0)),
-            "u_tonemap": _TONEMAPS[knobs.get("tonemap", "none")],
+            "u_tonemap": choice.get("tonemap", 0),
             "u_has_env": int(env is not None),
             "u_show_split": int(bool(knobs.get("show_split", False))),
             "u_inv_view_proj": np.linalg.inv(frame.camera["view_proj"]),
@@ -60,14 +60,14 @@ class ComposePass(Pass):
                 lights = None if groups is None else groups.own + [split.lights[i] for m in groups.merged
                                                                    for i in m.members]
                 mask = split_borders(split, env_map.size, lights)
-            cube, borders = r.env_cache.cube_texture(r.ctx, env_map, float(env_light.intensity), mask)
+            cube, borders = ctx.env_cache.cube_texture(ctx.gl, env_map, float(env_light.intensity), mask)
             frame.targets["env"] = cube
             if borders is not None:
                 frame.targets["env_borders"] = borders
-        r.bind_textures(prog, frame, {"u_radiance": "radiance", "u_visibility": "visibility",
+        ctx.bind_textures(prog, frame, {"u_radiance": "radiance", "u_visibility": "visibility",
                                       "u_gbuffer_position": "gbuffer_position",
                                       "u_gbuffer_albedo": "gbuffer_albedo", "u_shadow_map": "shadow_map",
                                       "u_env": "env", "u_env_borders": "env_borders"})
         fbo.use()
-        r.geometry.fullscreen(prog)
+        ctx.geometry.fullscreen(prog)
         frame.targets.update(zip(("color", "display"), out))

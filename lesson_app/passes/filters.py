@@ -30,90 +30,87 @@ def sat_scale(width: int, height: int) -> float:
 
 
 class FilterPass(Pass):
-    def __init__(self, renderer, light, source: str = "basis"):
-        mode = renderer.knobs["filter"]
+    def __init__(self, ctx, light, source: str = "basis"):
+        mode = ctx.knobs["filter"]
         out = "sat" if mode == "sat" else "filtered"
         super().__init__(f"filter[{light.name}]", "filter", ((source, light.name),), ((out, light.name),),
-                         knobs_read=("shadow_map_size", *renderer.step.basis.names, "filter",
+                         knobs_read=("shadow_map_size", *ctx.step.basis.names, "filter",
                                      "kernel", "kernel_shape"), light=light)
-        self.r, self.source = renderer, source
+        self.source = source
 
-    def run(self, frame):
-        mode = self.r.knobs["filter"]
-        {"blur": self._blur, "sat": self._sat, "mip": self._mip}[mode](frame)
+    def run(self, ctx, frame):
+        mode = ctx.knobs["filter"]
+        {"blur": self._blur, "sat": self.summed_area_table, "mip": self._mip}[mode](ctx, frame)
 
     # -- blur -----------------------------------------------------------------------------------
-    def _blur(self, frame):
-        r = self.r
+    def _blur(self, ctx, frame):
         src = frame.targets[self.source]
         size, layers = src.size[:2], src.size[2]
         # The blurred images are stored as the basis is (its channels and format, 16-bit included).
         comps, dtype = src.components, src.dtype
-        tmp = r.pool.texture(self.target(f"{self.source}_blur_x"), size, comps, dtype, layers=layers)
-        out = r.pool.texture(self.target(f"{self.source}_filtered"), size, comps, dtype, layers=layers)
-        prog = r.program({**_LAYERED, "frag": r.step.shaders["blur"]})
-        set_uniforms(prog, r.knobs_for(self.light).uniforms())
+        tmp = ctx.pool.texture(self.target(f"{self.source}_blur_x"), size, comps, dtype, layers=layers)
+        out = ctx.pool.texture(self.target(f"{self.source}_filtered"), size, comps, dtype, layers=layers)
+        prog = ctx.program({**_LAYERED, "frag": ctx.step.shaders["blur"]})
+        set_uniforms(prog, ctx.knobs_for(self.light).uniforms())
         for source, target, direction in ((src, tmp, (1, 0)), (tmp, out, (0, 1))):
-            r.pool.framebuffer([target]).use()
+            ctx.pool.framebuffer([target]).use()
             source.use(0)
             set_uniforms(prog, {"u_source": 0, "u_direction": direction})
-            r.geometry.layered(prog, layers)
+            ctx.geometry.layered(prog, layers)
         frame.targets["filtered"] = out
 
     # -- summed-area table ----------------------------------------------------------------------
-    def _sat(self, frame):
-        r = self.r
+    def summed_area_table(self, ctx, frame):
         src = frame.targets[self.source]
         (w, h), layers = src.size[:2], src.size[2]
         scale = sat_scale(w, h)
         # The fixed point covers the values' declared range (the step's [basis] range): a value
         # outside it would be clamped, so the step declares where its values lie.
-        value_range = r.step.basis_layout(r.knobs).value_range
-        table = r.pool.texture(self.target(f"{self.source}_sat"), (w, h), 4, "u4", layers=layers)
-        if r.gpu.compute:
+        value_range = ctx.step.basis_layout(ctx.knobs).value_range
+        table = ctx.pool.texture(self.target(f"{self.source}_sat"), (w, h), 4, "u4", layers=layers)
+        if ctx.gpu.compute:
             # Built in a storage buffer, then copied into the table (glsl/03_csm/sat_rows.comp).
-            work = r.pool.buffer(self.target(f"{self.source}_sat_work"), w * h * layers * 16)
-            rows = r.compute(r.step.shaders["sat_rows"])
-            cols = r.compute(r.step.shaders["sat_cols"])
+            work = ctx.pool.buffer(self.target(f"{self.source}_sat_work"), w * h * layers * 16)
+            rows = ctx.compute(ctx.step.shaders["sat_rows"])
+            cols = ctx.compute(ctx.step.shaders["sat_cols"])
             src.use(0)  # read through a sampler: any channel count and format
             work.bind_to_storage_buffer(0)
             set_uniforms(rows, {"u_source": 0, "u_sat_scale": scale, "u_sat_range": value_range})
             rows.run(math.ceil(h / 64), layers, 1)
-            r.ctx.memory_barrier()
+            ctx.gl.memory_barrier()
             set_uniforms(cols, {"u_size": (w, h, layers)})
             cols.run(math.ceil(w / 64), layers, 1)
-            r.ctx.memory_barrier()
+            ctx.gl.memory_barrier()
             table.write(work)
         else:
-            table = self._sat_doubling(src, table, scale, value_range, layers)
+            table = self._sat_doubling(ctx, src, table, scale, value_range, layers)
         frame.targets["sat"] = table
         frame.values["sat_scale"] = scale
         frame.values["sat_range"] = value_range
 
-    def _sat_doubling(self, src, table, scale, value_range, layers):
-        r = self.r
+    def _sat_doubling(self, ctx, src, table, scale, value_range, layers):
         size = src.size[:2]
-        other = r.pool.texture(self.target(f"{self.source}_sat_pong"), size, 4, "u4", layers=layers)
-        quantise = r.program({**_LAYERED, "frag": r.step.shaders["sat_quantise"]})
-        r.pool.framebuffer([table]).use()
+        other = ctx.pool.texture(self.target(f"{self.source}_sat_pong"), size, 4, "u4", layers=layers)
+        quantise = ctx.program({**_LAYERED, "frag": ctx.step.shaders["sat_quantise"]})
+        ctx.pool.framebuffer([table]).use()
         src.use(0)
         set_uniforms(quantise, {"u_source": 0, "u_sat_scale": scale, "u_sat_range": value_range})
-        r.geometry.layered(quantise, layers)
-        double = r.program({**_LAYERED, "frag": r.step.shaders["sat_double"]})
+        ctx.geometry.layered(quantise, layers)
+        double = ctx.program({**_LAYERED, "frag": ctx.step.shaders["sat_double"]})
         a, b = table, other
         for axis, n in ((0, size[0]), (1, size[1])):
             step = 1
             while step < n:
-                r.pool.framebuffer([b]).use()
+                ctx.pool.framebuffer([b]).use()
                 a.use(0)
                 set_uniforms(double, {"u_table": 0, "u_offset": (step, 0) if axis == 0 else (0, step)})
-                r.geometry.layered(double, layers)
+                ctx.geometry.layered(double, layers)
                 a, b = b, a
                 step *= 2
         return a
 
     # -- mip-maps -------------------------------------------------------------------------------
-    def _mip(self, frame):
+    def _mip(self, ctx, frame):
         src = frame.targets[self.source]
         src.build_mipmaps()
         src.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)

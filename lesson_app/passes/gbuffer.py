@@ -8,22 +8,21 @@ from lesson_app.passes.base import Pass
 
 
 class GBufferPass(Pass):
-    def __init__(self, renderer):
+    def __init__(self, ctx):
         super().__init__("gbuffer", "gbuffer", ("scene", "camera"),
                          ("gbuffer_position", "gbuffer_normal", "gbuffer_albedo"))
-        self.r = renderer
 
-    def run(self, frame):
-        r, size = self.r, frame.size
-        targets = [r.pool.texture(name, size, 4, "f4") for name in self.output_names]
-        fbo = r.pool.framebuffer(targets, r.pool.depth("gbuffer_depth", size))
+    def run(self, ctx, frame):
+        size = frame.size
+        targets = [ctx.pool.texture(name, size, 4, "f4") for name in self.output_names]
+        fbo = ctx.pool.framebuffer(targets, ctx.pool.depth("gbuffer_depth", size))
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        r.ctx.enable(moderngl.DEPTH_TEST)
-        r.ctx.disable(moderngl.CULL_FACE)
-        prog = r.program({"vert": "common/scene.vert", "frag": "common/gbuffer.frag"})
+        ctx.gl.enable(moderngl.DEPTH_TEST)
+        ctx.gl.disable(moderngl.CULL_FACE)
+        prog = ctx.program({"vert": "common/scene.vert", "frag": "common/gbuffer.frag"})
         prog["u_view_proj"].write(frame.camera["view_proj"].astype("f4").tobytes())
         for obj, mesh, world in frame.instances:
             set_uniforms(prog, {"u_model": world, "u_albedo": tuple(obj.albedo)})
-            r.geometry.draw(prog, mesh)
+            ctx.geometry.draw(prog, mesh)
         frame.targets.update(zip(self.output_names, targets))

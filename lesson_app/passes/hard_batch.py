@@ -77,22 +77,22 @@ def batches(lights: list, sizes: list, prefix: str = "batch") -> list[LightBatch
 class BatchDepthPass(Pass):
     """Every light's depth map into its place in one depth texture."""
 
-    def __init__(self, renderer, batch: LightBatch):
+    def __init__(self, ctx, batch: LightBatch):
         super().__init__(f"depth[{batch.name}]", "depth",
                          ("scene", *(("frustum", l.name) for l in batch.lights)),
                          (("shadow_atlas", batch.name),), knobs_read=("shadow_map_size",), light=batch)
-        self.r, self.batch = renderer, batch
+        self.batch = batch
 
-    def run(self, frame):
-        r, b = self.r, self.batch
-        atlas = r.pool.depth_texture(self.target("shadow_atlas"), b.atlas)
-        fbo = r.pool.framebuffer([], atlas)
+    def run(self, ctx, frame):
+        b = self.batch
+        atlas = ctx.pool.depth_texture(self.target("shadow_atlas"), b.atlas)
+        fbo = ctx.pool.framebuffer([], atlas)
         fbo.viewport = (0, 0, *b.atlas)
         fbo.use()
         fbo.clear(depth=1.0)
-        r.ctx.enable(moderngl.DEPTH_TEST)
-        r.ctx.disable(moderngl.CULL_FACE)  # as the depth pass: thin casters cast from both sides
-        prog = r.program(DEPTH_PROGRAM, {"WRITE_DEPTH": 1})
+        ctx.gl.enable(moderngl.DEPTH_TEST)
+        ctx.gl.disable(moderngl.CULL_FACE)  # as the depth pass: thin casters cast from both sides
+        prog = ctx.program(DEPTH_PROGRAM, {"WRITE_DEPTH": 1})
         try:
             # A viewport per map: each map rasterised exactly as alone in a texture of its size.
             # (One instanced draw per caster, each instance placed in its tile and cut there by
@@ -102,18 +102,18 @@ class BatchDepthPass(Pass):
                 set_uniforms(prog, frame.frusta[light.name].uniforms())
                 for _, mesh, world in frame.casters(light.name):
                     set_uniforms(prog, {"u_model": world})
-                    r.geometry.draw(prog, mesh)
+                    ctx.geometry.draw(prog, mesh)
         finally:
             fbo.viewport = (0, 0, *b.atlas)
-        r.ctx.disable(moderngl.DEPTH_TEST)
+        ctx.gl.disable(moderngl.DEPTH_TEST)
         frame.targets["shadow_atlas"] = atlas
 
 
-def bind_lights(r, prog, batch: LightBatch, frusta: dict) -> None:
+def bind_lights(ctx, prog, batch: LightBatch, frusta: dict) -> None:
     """The batch's light rows into the uniform block both batch programs read."""
     rows = np.zeros((MAX_BATCH, ROWS, 4), np.float32)
     rows[:len(batch.lights)] = light_rows(batch, frusta)
-    block = r.pool.buffer("hard_lights", rows.nbytes)
+    block = ctx.pool.buffer("hard_lights", rows.nbytes)
     block.write(rows.tobytes())
     block.bind_to_uniform_block(0)
     prog["HardLights"].binding = 0
@@ -139,28 +139,28 @@ class BatchLightPass(Pass):
     """The batch's lights' visibility and shading over the G-buffer in one draw, added to the
     accumulators as the light passes add theirs."""
 
-    def __init__(self, renderer, batch: LightBatch, first: bool):
+    def __init__(self, ctx, batch: LightBatch, first: bool):
         super().__init__(f"visibility[{batch.name}]", "visibility",
                          ("gbuffer_position", "gbuffer_normal", "gbuffer_albedo",
                           ("shadow_atlas", batch.name), *(() if first else ACCUMULATORS)),
                          ACCUMULATORS, light=batch)
-        self.r, self.batch, self.first = renderer, batch, first
+        self.batch, self.first = batch, first
 
-    def run(self, frame):
-        r, b = self.r, self.batch
-        acc, _ = accumulators(r, frame, self.first)
-        r.ctx.enable(moderngl.BLEND)
-        r.ctx.blend_func = moderngl.ONE, moderngl.ONE
-        prog = r.program(PROGRAM, {"MAX_BATCH": MAX_BATCH})
-        bind_lights(r, prog, b, frame.frusta)
-        set_uniforms(prog, {**r.knobs.uniforms(), "u_count": len(b.lights)})
+    def run(self, ctx, frame):
+        b = self.batch
+        acc, _ = accumulators(ctx, frame, self.first)
+        ctx.gl.enable(moderngl.BLEND)
+        ctx.gl.blend_func = moderngl.ONE, moderngl.ONE
+        prog = ctx.program(PROGRAM, {"MAX_BATCH": MAX_BATCH})
+        bind_lights(ctx, prog, b, frame.frusta)
+        set_uniforms(prog, {**ctx.knobs.uniforms(), "u_count": len(b.lights)})
         atlas = frame.targets["shadow_atlas"]
         atlas.compare_func = "<="
-        r.bind_textures(prog, frame, {"u_gbuffer_position": "gbuffer_position",
+        ctx.bind_textures(prog, frame, {"u_gbuffer_position": "gbuffer_position",
                                       "u_gbuffer_normal": "gbuffer_normal",
                                       "u_gbuffer_albedo": "gbuffer_albedo"})
         atlas.use(7)
         prog["u_atlas"].value = 7
-        r.geometry.fullscreen(prog)
-        r.ctx.disable(moderngl.BLEND)
+        ctx.geometry.fullscreen(prog)
+        ctx.gl.disable(moderngl.BLEND)
         frame.targets.update(zip(ACCUMULATORS, acc))

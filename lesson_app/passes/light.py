@@ -39,20 +39,20 @@ def other_lights(light, lights: list) -> dict:
     return {"u_other_count": len(others), "u_other_lights": rows, "u_other_weight": weights}
 
 
-def accumulators(r, frame, first: bool):
+def accumulators(ctx, frame, first: bool):
     """The accumulation targets, bound for a light pass to add into (cleared by the first one),
     and their framebuffer."""
-    acc = [r.pool.texture(name, frame.size, 4, "f4") for name in ACCUMULATORS]
-    fbo = r.pool.framebuffer(acc)
+    acc = [ctx.pool.texture(name, frame.size, 4, "f4") for name in ACCUMULATORS]
+    fbo = ctx.pool.framebuffer(acc)
     fbo.use()
     if first:
         fbo.clear(0.0, 0.0, 0.0, 0.0)
-    r.ctx.disable(moderngl.DEPTH_TEST)
+    ctx.gl.disable(moderngl.DEPTH_TEST)
     return acc, fbo
 
 
 class LightPass(Pass):
-    def __init__(self, renderer, light, first: bool, program: dict, reads: tuple = (),
+    def __init__(self, ctx, light, first: bool, program: dict, reads: tuple = (),
                  area: bool = False):
         # `reads`: the light's shadow resources its test samples (what its shadow passes wrote);
         # after the first light, the accumulators too: each light adds into them (blending).
@@ -60,69 +60,67 @@ class LightPass(Pass):
                          ("gbuffer_position", "gbuffer_normal", "gbuffer_albedo",
                           *((t, light.name) for t in reads), *(() if first else ACCUMULATORS)),
                          ACCUMULATORS, light=light)
-        self.r, self.first, self.stages = renderer, first, program
+        self.first, self.stages = first, program
         # A soft shadow's test (it reads filtered basis images, not the depth map alone).
         self.soft = any(name in ("sat", "filtered") for name in reads)
         # The step's own test of a light with an extent: a soft shadow, which the knob
         # soft_resolution may compute at fewer pixels.
         self.area = area
 
-    def run(self, frame):
-        r, light = self.r, self.light
-        acc, fbo = accumulators(r, frame, self.first)
-        knobs = r.knobs_for(light)
+    def run(self, ctx, frame):
+        light = self.light
+        acc, fbo = accumulators(ctx, frame, self.first)
+        knobs = ctx.knobs_for(light)
         block = BLOCKS[knobs.values.get("soft_resolution", "full")] if self.area else 1
-        uniforms = self._uniforms(frame, knobs, block)  # the same for each of its draws
+        uniforms = self._uniforms(ctx, frame, knobs, block)  # the same for each of its draws
         if block > 1:
-            self._reduced(frame, acc, uniforms, block)
+            self._reduced(ctx, frame, acc, uniforms, block)
         else:
-            self._draw(frame, fbo, uniforms)
+            self._draw(ctx, frame, fbo, uniforms)
         frame.targets.update(zip(ACCUMULATORS, acc))
 
-    def _reduced(self, frame, acc, uniforms: dict, block: int) -> None:
+    def _reduced(self, ctx, frame, acc, uniforms: dict, block: int) -> None:
         """A soft light's V at one pixel of each block, then spread (light_accumulate.glsl's
         stages): 1, the samples, into targets 1/block of the frame's side (shared by the lights,
         each drawing over the last's); 2, every pixel whose samples around it lie on its
         surface, depth 0, the others depth 1; then stage 0's shader where the depth is 1 alone
         (a depth test keeps the other pixels from running it at all)."""
-        r = self.r
         size = (-(-frame.size[0] // block), -(-frame.size[1] // block))
-        samples = (r.pool.texture("soft_samples", size, 4, "f4"),
-                   r.pool.texture("soft_sample_points", size, 4, "f4"))
-        self._draw(frame, r.pool.framebuffer(list(samples)), uniforms, defines={"LIGHT_STAGE": 1},
+        samples = (ctx.pool.texture("soft_samples", size, 4, "f4"),
+                   ctx.pool.texture("soft_sample_points", size, 4, "f4"))
+        self._draw(ctx, frame, ctx.pool.framebuffer(list(samples)), uniforms, defines={"LIGHT_STAGE": 1},
                    blend=False)
-        fbo = r.pool.framebuffer(acc, r.pool.depth("soft_fallback", frame.size))
-        r.ctx.enable(moderngl.DEPTH_TEST)
+        fbo = ctx.pool.framebuffer(acc, ctx.pool.depth("soft_fallback", frame.size))
+        ctx.gl.enable(moderngl.DEPTH_TEST)
         try:
             fbo.depth_mask = True
-            r.ctx.depth_func = "1"  # stage 2 writes every pixel's depth
-            self._draw(frame, fbo, uniforms, samples, {"LIGHT_STAGE": 2})
+            ctx.gl.depth_func = "1"  # stage 2 writes every pixel's depth
+            self._draw(ctx, frame, fbo, uniforms, samples, {"LIGHT_STAGE": 2})
             fbo.depth_mask = False
-            r.ctx.depth_func = "<"  # the full-screen triangle's 0.5 passes where 1 was written
-            self._draw(frame, fbo, uniforms)
+            ctx.gl.depth_func = "<"  # the full-screen triangle's 0.5 passes where 1 was written
+            self._draw(ctx, frame, fbo, uniforms)
         finally:
             fbo.depth_mask = True
-            r.ctx.disable(moderngl.DEPTH_TEST)
+            ctx.gl.disable(moderngl.DEPTH_TEST)
 
-    def _draw(self, frame, fbo, uniforms: dict, samples=(), defines=None, blend: bool = True) -> None:
+    def _draw(self, ctx, frame, fbo, uniforms: dict, samples=(), defines=None, blend: bool = True) -> None:
         """One full-screen draw of the light's program (with `defines`) into `fbo`, added to what
         it holds unless `blend` is off; `samples`: stage 1's targets, for stage 2."""
-        r = self.r
         fbo.use()
         if blend:
-            r.ctx.enable(moderngl.BLEND)
-            r.ctx.blend_func = moderngl.ONE, moderngl.ONE
-        prog = r.program(self.stages, defines)
+            ctx.gl.enable(moderngl.BLEND)
+            ctx.gl.blend_func = moderngl.ONE, moderngl.ONE
+        prog = ctx.program(self.stages, defines)
         set_uniforms(prog, uniforms)
-        r.bind_textures(prog, frame, UNITS)
+        ctx.bind_textures(prog, frame, UNITS)
         for unit, (name, tex) in enumerate(zip(("u_samples", "u_sample_points"), samples), SAMPLE_UNIT):
             tex.use(unit)
             prog[name].value = unit
-        r.geometry.fullscreen(prog)
-        r.ctx.disable(moderngl.BLEND)
+        ctx.geometry.fullscreen(prog)
+        ctx.gl.disable(moderngl.BLEND)
 
-    def _uniforms(self, frame, knobs, block: int) -> dict:
-        r, light = self.r, self.light
+    def _uniforms(self, ctx, frame, knobs, block: int) -> dict:
+        light = self.light
         fr = frame.frusta[light.name]
         # What the light is (its kind, extent, axis) is its own to say (lights/types.py).
         return {**light.uniforms(fr), **fr.uniforms(),
@@ -130,9 +128,14 @@ class LightPass(Pass):
                 # the test over the other lights costs more than it saves (brute force's 64
                 # lights: 1.3 times the visibility). The renderer may turn the skip off (the
                 # tests compare).
-                **(other_lights(light, frame.lights) if r.skip_unreached and self.soft
+                **(other_lights(light, frame.lights) if ctx.skip_unreached and self.soft
                    else {"u_other_count": 0}),
                 **knobs.uniforms(),
+                # The screen's contact check (glsl/common/screen_contact.glsl) is the step's own
+                # soft test's: a hard light's exact test goes without, as the batch of hard
+                # lights does (passes/hard_batch.py), so that a hard light's V is the same
+                # drawn either way; what a hard shadow gets wrong is bounded by its share.
+                **({} if self.area else {"u_screen_contact": 0}),
                 "u_sat_scale": frame.values.get("sat_scale", 1.0),
                 "u_sat_range": frame.values.get("sat_range", (-1.0, 1.0)),
                 "u_block": block,

@@ -190,9 +190,9 @@ class Scene:
         return any(o.animated for o in self.objects)
 
 
-_OBJECT_KEYS = {"name", "shape", "file", "position", "rotation", "scale", "albedo",
+OBJECT_KEYS = {"name", "shape", "file", "position", "rotation", "scale", "albedo",
                 "casts_shadows", "animation"} | {k for d, _ in meshes.PRIMITIVES.values() for k in d}
-_LIGHT_KEYS = {"name", "type", "color", "intensity", "casts_shadows", "direction", "position",
+LIGHT_KEYS = {"name", "type", "color", "intensity", "casts_shadows", "direction", "position",
                "target", "cone", "width", "height", "up", "angle", "map"}
 
 
@@ -211,7 +211,7 @@ def _camera(data, where) -> Camera:
 
 
 def _object(data, where, folder: Path, index: int) -> Object:
-    t = _Table(data, f"{where}: objects[{index}]", _OBJECT_KEYS, "objects")
+    t = _Table(data, f"{where}: objects[{index}]", OBJECT_KEYS, "objects")
     shape = t.get("shape", None, "str")
     choices = (*meshes.PRIMITIVES, "robot", "mesh")
     if shape not in choices:
@@ -256,7 +256,7 @@ def _object(data, where, folder: Path, index: int) -> Object:
 
 
 def _light(data, where, index: int, folder: Path) -> Light:
-    t = _Table(data, f"{where}: lights[{index}]", _LIGHT_KEYS, "lights")
+    t = _Table(data, f"{where}: lights[{index}]", LIGHT_KEYS, "lights")
     kind = t.get("type", None, "str")
     if kind not in LIGHT_TYPES:
         raise LessonError(f"{t.where}: 'type' must be one of {', '.join(LIGHT_TYPES)}, got {kind!r}"

@@ -79,7 +79,7 @@ class App:
         self._pictures: dict[str, object] = {}  # last good colour target per side
         self._reload = self._screenshot = False
         self._drag, self._cursor = None, (0.0, 0.0)
-        self._title_at = 0.0
+        self.title_at = 0.0
         self.preview = Preview()
         self.quiet = quiet  # seconds without a change before the full picture
         self.level = FULL  # what the pictures on screen were rendered at
@@ -284,6 +284,12 @@ class App:
     @property
     def should_close(self) -> bool:
         return bool(glfw.window_should_close(self.display.window))
+
+    @property
+    def shows_a_frame(self) -> bool:
+        """Whether the pictures on screen are a finished frame of what is asked now (none is
+        after a change, while its frame renders)."""
+        return self._drawn is not None
 
     @property
     def window_size(self) -> tuple[int, int]:
@@ -593,9 +599,9 @@ class App:
 
     def _update_title(self) -> None:
         now = time.perf_counter()
-        if now - self._title_at < TITLE_EVERY:
+        if now - self.title_at < TITLE_EVERY:
             return
-        self._title_at = now
+        self.title_at = now
         s = self.session
         shown = f"{s.step.number} {s.step.title}"
         if s.split:

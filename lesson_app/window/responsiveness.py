@@ -86,7 +86,7 @@ def measure(step: str, size: tuple[int, int], drag_s: float, env: str | None = N
         out["still_label"] = app.picture_label
         # A step key and Esc while a full frame renders (Home: the camera back, one full frame).
         other = "2" if app.session.step.number == 1 else "1"
-        for key, done, name in ((other, lambda: app.renders and app.left.step.id != step and app._drawn, "step_key_s"),
+        for key, done, name in ((other, lambda: app.renders and app.left.step.id != step and app.shows_a_frame, "step_key_s"),
                                 ("Escape", lambda: app.should_close, "esc_s")):
             if name == "esc_s":  # back on the slow step, its full frame under way
                 app.choose_step(app.session.index_by_id(step))

@@ -10,21 +10,6 @@ from lesson_app.errors import LessonError
 from lesson_app.knobs import KnobValues
 from lesson_app.steps import Step
 
-# The comparison each step of the lecture is about, (left, right): what the step adds to the one
-# before it, or for the first two what the next slide adds. Several pairs: the first whose two
-# steps are both loaded (step 4 against PCSS, its classic counterpart, once a `pcss` step
-# exists; against CSM before). Steps are found by id, never by number. A step not named here
-# (a successor added after the lecture) is compared with its neighbour.
-COMPARISONS = {
-    "shadow_map": (("shadow_map", "pcf"),),
-    "pcf": (("pcf", "csm"),),
-    "csm": (("pcf", "csm"),),
-    "filter_size": (("pcss", "filter_size"), ("csm", "filter_size")),
-    "env_split": (("env_split", "env_shadows"),),
-    "env_shadows": (("env_split", "env_shadows"),),
-}
-
-
 class Clock:
     """Animation time: wall-clock seconds since the start (a CPU rasteriser renders few frames
     a second, so frame counting would slow the dance down), frozen while paused."""
@@ -86,7 +71,9 @@ class Session:
             self.index = index
 
     def comparison(self, index: int) -> tuple[int, int]:
-        for pair in COMPARISONS.get(self.steps[index].id, ()):
+        # The step file's pairs (`compare`), the first whose two steps are loaded; else the
+        # step beside its neighbour (a successor added after the lecture).
+        for pair in self.steps[index].compare:
             found = [self.index_by_id(i) for i in pair]
             if None not in found:
                 return found[0], found[1]
