@@ -2,7 +2,8 @@
 of them. A step that declares one of these names must declare it so: a choice the engine does not
 know, or a number where it reads a choice, would otherwise render something silently wrong (the
 engine maps `filter = blur` to a pass; a step spelling it `box` would fall through). The step
-loader checks every step against this table; engine code reads these names and no others.
+loader checks every step against this table; engine code reads these names and no others
+(tests/test_code_structure.py parses the engine's modules for the names they read).
 How many basis images a step has is not read from knob names: the step declares it ([basis],
 lesson_app/basis_layout.py), in terms of whichever of its knobs it likes."""
 

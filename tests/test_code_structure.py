@@ -102,6 +102,21 @@ def test_no_private_attribute_is_read_from_outside_its_class():
     assert found == []
 
 
+def test_the_tests_read_no_private_name_of_the_project():
+    """The tests use the project as its modules offer it: no `module._name` or `obj._name` but on
+    self and cls, and the standard library's own that have no public form (os._exit after a
+    fork; argparse's list of a parser's actions)."""
+    stdlib = {"_exit", "_actions", "_SubParsersAction"}
+    found = []
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")
+                    and node.attr not in stdlib
+                    and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))):
+                found.append(f"{path.name}:{node.lineno}: {ast.unparse(node)}")
+    assert found == []
+
+
 def test_only_the_light_model_switches_on_a_lights_type():
     """Whatever differs between light types is a method or attribute of its class
     (lights/types.py): its frustum, uniforms, extent and ray-cast samples."""
