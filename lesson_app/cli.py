@@ -68,7 +68,7 @@ COMMAND_MODULES = {
     "clip": "lesson_app.clip",
     "figures": "lesson_app.figures.command",
     "notebooks": "lesson_app.notebooks_command",
-    "split-env": "lesson_app.lights.split_command",
+    "split-env": "lesson_app.split_command",
     "steps": "lesson_app.steps_command",
 }
 
