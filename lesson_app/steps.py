@@ -159,8 +159,9 @@ def _parse(path: Path, raw: dict, loaded: dict[str, Step]) -> Step:
 
 
 def _compare(where: str, pairs) -> tuple[tuple[str, str], ...]:
-    """`compare = [["pcf", "csm"], ...]`: each a pair of step ids (checked once all steps are
-    loaded: a later step may be named)."""
+    """`compare = [["pcf", "csm"], ...]`: each a pair of step ids. The ids are not looked up
+    here: a pair may name a later step, or one not loaded (window/session.py then takes the
+    next pair, or the step beside its neighbour)."""
     if not isinstance(pairs, list) or not all(
             isinstance(p, list) and len(p) == 2 and all(isinstance(i, str) and i for i in p) for p in pairs):
         raise LessonError(f"{where}: compare must be a list of [left, right] step-id pairs")

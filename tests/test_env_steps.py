@@ -150,11 +150,13 @@ def test_mesh_contacts_under_a_sky_and_a_stage(mesh_contacts):
     are large enough to judge (the quick table's are 1 to 27 pixels): under a sky and the stage's
     soft box a mesh's umbra is a contact line (the hooves, the teapot's base, its lid's groove),
     which a map's texels pass over. The screen's contact check finds it; without it, it leaks."""
+    from lesson_app.accuracy.cases import MIN_UMBRA_PIXELS
+
     for (name, env), (on, off) in mesh_contacts.items():
         assert on["shadow_rmse"] <= 0.10 and off["shadow_rmse"] <= 0.10, (name, env, on, off)
-        if on["umbra_pixels"] >= 10:
+        if on["umbra_pixels"] >= MIN_UMBRA_PIXELS:
             assert on["leak"] <= 0.10, (name, env, on)
-    worst_off = max(off["leak"] for on, off in mesh_contacts.values() if off["umbra_pixels"] >= 10)
+    worst_off = max(off["leak"] for on, off in mesh_contacts.values() if off["umbra_pixels"] >= MIN_UMBRA_PIXELS)
     assert worst_off > 0.25, mesh_contacts  # the teapot's under both: 33 % and 44 % without it
 
 

@@ -27,10 +27,12 @@ const float THICKNESS = 0.5;
 // against 0.031).
 const float REACH_TEXELS = 4.0;
 
-// 0 where the march towards the light meets a blocker, else 1; `reach` gets its length (world).
+// 0 where the march towards the light meets a blocker, else 1; `reach` gets its length (world),
+// which only a blocker found makes matter (0 while the march is off).
 float screen_contact_visibility(Surface s, out float reach) {
-    reach = REACH_TEXELS * texel_world(s.position);
+    reach = 0.0;
     if (u_screen_contact <= 0 || s.cos_theta <= 0.0) return 1.0;
+    reach = REACH_TEXELS * texel_world(s.position);
     ivec2 size = textureSize(u_gbuffer_position, 0);
     float lift = 0.02 * reach;  // off the surface, as a ray cast from it is
     vec3 start = s.position + s.normal * lift;

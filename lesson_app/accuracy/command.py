@@ -84,8 +84,9 @@ def run(args) -> dict:
                 jobs[name, f"{step}+{preset}"] = measure.make_job(scenes[name], step, config, preset)
             # The maps a target also holds under, each a case; a run under one map (--env) is
             # about that map alone.
-            for env in (case_table.map_cases(get_step(step), case_table.scene_info(name)) if args.env is None else ()):
-                jobs[name, f"{step}@{env}"] = measure.make_job(scenes[name], step, replace(config, env=env))
+            if args.env is None:
+                for env in case_table.map_cases(get_step(step), case_table.scene_info(name)):
+                    jobs[name, f"{step}@{env}"] = measure.make_job(scenes[name], step, replace(config, env=env))
 
     gpu = headless.shared_gpu()
     about = machine(gpu)
