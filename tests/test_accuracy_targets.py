@@ -17,7 +17,9 @@ _CSM_LEAK = "CSM's truncated series leaks where the receiver lies just behind it
 _MOMENTS = ("the blocker depth from four moments, the lit share placed at the receiver: too deep where "
             "lit texels lie behind it, and no estimate tried was better on every scene (docs/soft_shadows.md)")
 KNOWN = {
-    ("gap_0p5", "pcss", "shadow_rmse"): (0.1045, "the exact test's texel staircase along a contact's penumbra, far narrower than a texel: 0.105 with 8 x 8 and 16 x 16 samples or 12 x 12 and 24 x 24"),
+    ("gap_0p5", "moment_soft", "shadow_rmse"): (0.1092, _MOMENTS),
+    ("gap_1", "moment_soft", "shadow_rmse"): (0.0749, _MOMENTS),
+    ("gap_2", "moment_soft", "shadow_rmse"): (0.0389, _MOMENTS),
     ("grazing_2", "csm", "leak"): (0.2706, _CSM_LEAK),
     ("grazing_2", "moment_soft", "shadow_rmse"): (0.1348, _MOMENTS),
     ("gap_5", "moment_soft", "shadow_rmse"): (0.0497, _MOMENTS),
@@ -31,6 +33,7 @@ KNOWN = {
     ("thin", "moment_soft", "shadow_rmse"): (0.2736, _MOMENTS),
     ("spot", "moment_soft", "shadow_rmse"): (0.1115, _MOMENTS),
     ("teapot", "csm", "leak"): (0.1189, _CSM_LEAK + " (the spout and handle against the body)"),
+    ("teapot", "moment_soft", "shadow_rmse"): (0.068, _MOMENTS),
 }
 
 

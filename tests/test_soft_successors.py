@@ -38,12 +38,12 @@ def figures(result, truth):
 
 # --- PCSS ---------------------------------------------------------------------------------------
 
-# Bounds a little above today's figures. PCSS's single average blocker per pixel widens the
-# plate's penumbra on gap_1 (its blockers on the light's side are nearer than the plate above
-# the receiver); moment soft shadows place the lit texels at the receiver's depth in their blocker
-# estimate, and on the default scene the pole's shadow stays too hard (0.16; step 4 0.06).
+# Bounds a little above today's figures. PCSS reads its search again over the penumbra its first
+# z_avg gives (without, on gap_1 the plate's texels on the light's side, nearer than its edge,
+# widen the penumbra: 0.080, against 0.041 with); moment soft shadows place the lit texels at the receiver's depth in
+# their blocker estimate, and on the default scene the pole's shadow stays too hard (0.15).
 @pytest.mark.parametrize("step, scene, rmse, leak", [
-    ("pcss", "contact", 0.09, 0.04), ("pcss", "gap_1", 0.13, 0.08), ("pcss", "default", 0.11, 0.09),
+    ("pcss", "contact", 0.05, 0.02), ("pcss", "gap_1", 0.05, 0.02), ("pcss", "default", 0.075, 0.03),
     ("moment_soft", "contact", 0.11, 0.04), ("moment_soft", "gap_1", 0.19, 0.10),
     ("moment_soft", "default", 0.19, 0.10)])
 def test_against_embree(gpu, truths, step, scene, rmse, leak):
@@ -105,7 +105,10 @@ def _receiver_plane(frame, light, P, N, d):
 def test_pcss_blocker_average_against_numpy(gpu):
     """The blocker search (glsl/11_pcss/visibility.frag blockers()) on a grid: n_s x n_s samples
     over the box of 2 r texels, each for 1 / n_s^2 of its area, and the point's own 3 x 3 texels,
-    each for one texel; the blockers those in front of the receiver's plane."""
+    each for one texel; the blockers those in front of the receiver's plane. Then the search
+    again over the region a blocker at that z_avg shadows from (layer_visibility): the
+    penumbra's, which is the search region scaled by n (z_r - z_b) / (z_b (z_r - n)) (similar
+    triangles, common/area_light.glsl), at least a texel."""
     result, job, debug = render("pcss", "contact", ["shadow_map_size=256", "sampling=grid"])
     k = job.knobs
     frame = result.frame
@@ -114,22 +117,24 @@ def test_pcss_blocker_average_against_numpy(gpu):
     nrm = frame.read_target("gbuffer_normal")[::-1][seen][:, :3].astype(np.float64)
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     dbg = debug[::-1][seen]
-    z_gpu, share_gpu, rx = dbg[:, 0], dbg[:, 1], dbg[:, 2]
+    z_gpu, share_gpu, rx, z_edge_gpu = dbg[:, 0], dbg[:, 1], dbg[:, 2], dbg[:, 3]
     fr, n, ns = frame.frusta["key"], zmap.shape[0], k["search_samples"]
+    assert not fr.ortho
+    z_r = fr.near + (fr.far - fr.near) * fr.depth(pos)  # world, along the axis
     has = np.flatnonzero(share_gpu > 0)
     assert len(has) > 300
     idx = has[:: max(len(has) // 200, 1)]
     cells = (np.stack(np.meshgrid(np.arange(ns), np.arange(ns)), -1).reshape(-1, 2) + 0.5) / ns
     around = np.stack(np.meshgrid(np.arange(-1, 2), np.arange(-1, 2)), -1).reshape(-1, 2)
-    checked = 0
-    for pix in idx:
-        # The search box's half height: its width's, in texels of the window's height.
-        r = np.array([rx[pix], min(rx[pix] * fr.half_extent[0] / fr.half_extent[1], n)])
+
+    def search(pix, r):
+        """(share, z_avg) over the box of half size r, or None where float32 may decide a
+        sample's texel or a test the other way."""
         area = 4 * r[0] * r[1]
         p = np.r_[uv[pix] * n + (cells - 0.5) * (2 * r), np.floor(uv[pix] * n) + 0.5 + around]
         w = np.r_[np.full(ns * ns, area / ns ** 2), np.ones(9)]
         if (np.abs(p - np.round(p)) < 1e-3).any():
-            continue  # float32 may floor a sample on a texel's edge into its neighbour
+            return None  # float32 may floor a sample on a texel's edge into its neighbour
         t = np.floor(p).astype(int)
         inside = ((t >= 0) & (t < n)).all(1)
         z = np.full(len(p), -1.0)
@@ -137,14 +142,30 @@ def test_pcss_blocker_average_against_numpy(gpu):
         z[z >= 1.0] = -1.0  # the cleared map: no caster
         plane = _receiver_plane(frame, "key", pos[pix:pix + 1], nrm[pix:pix + 1], d[pix:pix + 1])(p, n)
         if (np.abs(z - plane) < 1e-4).any():
-            continue  # a tie float32 may decide the other way
+            return None  # a tie float32 may decide the other way
         blocker = (z >= 0) & (z < plane)  # outside the map or no caster: no blocker
+        z_avg = min((w * z)[blocker].sum() / w[blocker].sum(), d[pix]) if blocker.any() else None
+        return (w * blocker).sum() / w.sum(), z_avg
+
+    checked = refined = 0
+    for pix in idx:
+        # The search box's half height: its width's, in texels of the window's height.
+        r = np.array([rx[pix], min(rx[pix] * fr.half_extent[0] / fr.half_extent[1], n)])
+        first = search(pix, r)
+        if first is None:
+            continue
         # One layer here (the contact's blockers lie within 4 times each other's distance).
-        assert (w * blocker).sum() / w.sum() == pytest.approx(share_gpu[pix], rel=1e-4, abs=1e-7)
-        z_avg = min((w * z)[blocker].sum() / w[blocker].sum(), d[pix]) if blocker.any() else 0.0
-        assert z_gpu[pix] == pytest.approx(z_avg, abs=1e-4)
+        assert first[0] == pytest.approx(share_gpu[pix], rel=1e-4, abs=1e-7)
+        assert z_gpu[pix] == pytest.approx(first[1], abs=1e-4)
         checked += 1
-    assert checked > 100
+        z_b = max(fr.near + (fr.far - fr.near) * z_gpu[pix], fr.near)
+        scale = fr.near * (z_r[pix] - z_b) / (z_b * (z_r[pix] - fr.near))
+        second = search(pix, np.clip(r * scale, 1.0, r))
+        if second is None or abs(scale * r.min() - 1.0) < 1e-3:
+            continue
+        assert z_edge_gpu[pix] == pytest.approx(first[1] if second[1] is None else second[1], abs=1e-4)
+        refined += 1 if second[1] is not None and abs(second[1] - first[1]) > 1e-3 else 0
+    assert checked > 100 and refined > 20, (checked, refined)
     # Why the plane: where the GPU finds no blocker, the same samples against the point's own
     # depth find "blockers" on a good share of the ground, its own nearer texels.
     clear = np.flatnonzero(share_gpu == 0)[::50]
@@ -167,13 +188,19 @@ def test_pcss_presets_do_what_they_say(gpu, truths):
     # A grid of n_f x n_f samples gives V in steps of 1 / n_f^2: 4 x 4, at most 17 levels.
     levels = {p: len(np.unique(np.round(v[penumbra] * 256))) for p, v in V.items()}
     assert levels["banding"] <= 17 < levels["banding_fixed"], levels
-    # Jittered per pixel, the bands become noise: neighbouring pixels differ more.
+    # Jittered per pixel, the bands become noise: across a penumbra a staircase only climbs, and
+    # noise goes up and down (the steps between neighbours change sign); the fix is smooth (its
+    # steps change little from pixel to pixel), the bands are not.
+    three = penumbra[:, 2:] & penumbra[:, 1:-1] & penumbra[:, :-2]
 
-    def roughness(v):
-        both = penumbra[:, 1:] & penumbra[:, :-1]
-        return np.abs(np.diff(v, axis=1))[both].mean()
-    assert roughness(V["noise"]) > 1.3 * roughness(V["banding"]), {p: roughness(v) for p, v in V.items()}
-    assert roughness(V["banding_fixed"]) < roughness(V["banding"])
+    def reversals(v):
+        d = np.diff(v, axis=1)
+        return ((d[:, 1:] * d[:, :-1]) < -1e-6)[three].mean()
+
+    def curvature(v):
+        return np.abs(np.diff(v, 2, axis=1))[three].mean()
+    assert reversals(V["noise"]) > 3 * reversals(V["banding"]), {p: reversals(v) for p, v in V.items()}
+    assert curvature(V["banding_fixed"]) < 0.5 * curvature(V["banding"]), {p: curvature(v) for p, v in V.items()}
     # And the fix is nearer the truth than either.
     rmse = {p: figures(r, truth)["shadow_rmse"] for p, r in out.items()}
     assert rmse["banding_fixed"] < min(rmse["banding"], rmse["noise"]), rmse

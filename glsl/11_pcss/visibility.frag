@@ -2,7 +2,8 @@
 // Step 11, percentage-closer soft shadows (Fernando 2005), the method step 4 replaces: the same
 // three stages, each a loop over shadow-map texels where step 4 reads summed-area tables:
 //   1. the search region (common/area_light.glsl, as step 4), n_s x n_s samples of it: the
-//      average depth of those in front of the receiver, z_avg;
+//      average depth of those in front of the receiver, z_avg; then the same over the smaller
+//      region a blocker at that z_avg can shadow the point from (layer_visibility);
 //   2. a virtual plane at z_avg: by similar triangles the penumbra's width;
 //   3. PCF with the exact test, n_f x n_f samples over a box of that size.
 #include "common/light_pass.glsl"
@@ -121,13 +122,23 @@ float light_distance(float z) {
 const float LAYER_RATIO = 4.0;
 
 // Stages 2 and 3 for the blockers in [lo, hi): their z_avg, the penumbra it gives, PCF over it.
-float layer_visibility(Surface s, ShadowCoord c, Blockers b, float lo, float hi, ivec2 size) {
+// The search region is sized for blockers at the near plane, and over it a blocker tilted to the
+// light (a plate's top at 45 degrees) spans a range of depths: its texels far inside the region,
+// nearer the light, pull z_avg off the edge that casts the penumbra here, and the penumbra comes
+// out too wide (1.7 times at a 0.5 % gap). A blocker at z_avg can shadow the point only from
+// within the penumbra's own region (the light seen from the receiver, cut at z_avg, as the
+// search region is cut at the near plane): so the search is read again over that region, at
+// least a texel, and its z_avg gives the filter. Shadow RMSE at a 0.5 % gap 0.104 without, 0.026
+// with; on the teapot 0.068 and 0.041 (docs/accuracy.md).
+float layer_visibility(Surface s, ShadowCoord c, Blockers b, vec2 search, float lo, float hi, ivec2 size) {
     // A blocker lies in front of its receiver: z_avg in [0, d].
     float z_avg = clamp(b.sum / b.share, 0.0, c.d);
+    Blockers near_edge = blockers(c.uv, clamp(penumbra_region(s, z_avg, size), vec2(1.0), search), lo, hi);
+    g_debug.xy = vec2(z_avg, b.share);
+    if (near_edge.share > 0.0) z_avg = clamp(near_edge.sum / near_edge.share, 0.0, c.d);
+    g_debug.w = z_avg;
     // 2. The penumbra's half size in texels; samples beyond the map read as lit.
-    vec2 penumbra = penumbra_region(s, z_avg, size);
-    g_debug = vec4(z_avg, b.share, g_debug.z, penumbra.x);
-    return filtered_test(c.uv, penumbra, lo, hi);
+    return filtered_test(c.uv, penumbra_region(s, z_avg, size), lo, hi);
 }
 
 float visibility(Surface s) {
@@ -149,11 +160,11 @@ float visibility(Surface s) {
     // multiply (their occlusions taken as independent), which is the one-layer method wherever
     // the blockers found lie within LAYER_RATIO of each other.
     float near_w = light_distance(b.nearest), far_w = light_distance(b.farthest);
-    if (far_w <= LAYER_RATIO * near_w) return layer_visibility(s, c, b, 0.0, 2.0, size);
+    if (far_w <= LAYER_RATIO * near_w) return layer_visibility(s, c, b, search, 0.0, 2.0, size);
     float split = (sqrt(near_w * far_w) - u_light_near) / (u_light_far - u_light_near);
     Blockers near = blockers(c.uv, search, 0.0, split), far = blockers(c.uv, search, split, 2.0);
-    float v_near = (near.share > 0.0) ? layer_visibility(s, c, near, 0.0, split, size) : 1.0;
-    float v_far = (far.share > 0.0) ? layer_visibility(s, c, far, split, 2.0, size) : 1.0;
+    float v_near = (near.share > 0.0) ? layer_visibility(s, c, near, search, 0.0, split, size) : 1.0;
+    float v_far = (far.share > 0.0) ? layer_visibility(s, c, far, search, split, 2.0, size) : 1.0;
     return v_near * v_far;
 }
 
