@@ -177,7 +177,10 @@ def explain_json(result: Result) -> dict:
             "passes": [{"name": p.name, "kind": p.kind, "status": status, "reason": reason,
                         "ms": result.ms.get(p.name), "reads": [key_text(k) for k in p.inputs],
                         "writes": [key_text(k) for k in p.outputs]} for p, status, reason in result.passes],
-            "edges": [{"from": a, "resource": res, "to": b} for a, res, b in _edges(result)]}
+            "edges": [{"from": a, "resource": res, "to": b} for a, res, b in _edges(result)],
+            "targets": [{"pass": p, "name": name, "size": list(t.size), "layers": t.layers, "kind": t.kind,
+                         "components": t.components, "dtype": t.dtype}
+                        for p, name, t in result.frame.allocations]}
 
 
 def _edges(result: Result) -> list:
@@ -198,6 +201,14 @@ def explain(result: Result) -> str:
     for producer, resource, consumer in _edges(result):
         consumers.setdefault((resource, producer), []).append(consumer)
     rows += [f"  {resource}: {producer} -> {', '.join(names)}" for (resource, producer), names in consumers.items()]
+    # The targets the graph allocated for the passes that ran, as each pass declared them (one
+    # row a target: the light passes all add into the same accumulators).
+    rows.append("targets (pool name: size format, for the passes):")
+    users: dict = {}
+    for p, name, t in result.frame.allocations:
+        users.setdefault((name, t.describe()), []).append(p)
+    rows += [f"  {name}: {shape}, for {', '.join(names[:3])}" + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+             for (name, shape), names in users.items()]
     if result.frame.budget:  # each light's own map size and M (lights/budget.py)
         rows.append("light budget (share of the light, angular size: map, order):")
         rows += [f"  {b.describe()}" for b in result.frame.budget]

@@ -3,23 +3,21 @@ through `Renderer.render(t)`; the window only adds input, UI and presentation.""
 
 from __future__ import annotations
 
-import dataclasses
-
 import moderngl
 import numpy as np
 from pyrr import matrix44
 
 from lesson_app.gpu.context import Gpu
 from lesson_app.gpu.geometry import Geometry
+from lesson_app.gpu.programs import ProgramCache
 from lesson_app.gpu.textures import TexturePool
 from lesson_app.knobs import KnobValues
-from lesson_app.graph import FrameGraph, casters_in_frustum
-from lesson_app.lights import budget, frustum, split_store
-from lesson_app.lights.environment import DEFAULT_ENVIRONMENT, EnvironmentCache, area_lights
-from lesson_app.lights.light_groups import LightGroups, group
-from lesson_app.lights.split import SPLITS
+from lesson_app.graph import FrameGraph
+from lesson_app.lights.environment import DEFAULT_ENVIRONMENT, EnvironmentCache
+from lesson_app.lights.frame_lights import FrameLights
 from lesson_app.lights.volumes import bounds_of, scene_boxes
 from lesson_app.passes.base import Frame, Pass
+from lesson_app.passes.environment import EnvironmentMapPass, SplitPass
 from lesson_app.passes.basis import BasisPass
 from lesson_app.passes.filters import FilterPass
 from lesson_app.passes.compose import ComposePass
@@ -45,37 +43,33 @@ BAND_PIXELS = 1 << 15
 PER_LIGHT = {"depth": DepthPass, "basis": BasisPass, "filter": FilterPass}
 
 
+def light_setting(name: str, doc: str) -> property:
+    """A setting of the renderer's light set-up (lights/frame_lights.py), read and set on the
+    renderer as the window and the tools always have."""
+    return property(lambda self: getattr(self.lights, name), lambda self, value: setattr(self.lights, name, value),
+                    doc=doc)
+
+
 class Renderer:
     def __init__(self, gpu: Gpu, scene: Scene, step: Step, knobs: KnobValues | None = None,
                  size: tuple[int, int] = (960, 540), cache: bool = True):
         self.gpu, self.ctx = gpu, gpu.ctx
         self.geometry = Geometry(self.ctx)
         self.pool = TexturePool(self.ctx)
-        self._programs: dict = {}
-        self.pass_uniforms: dict[str, set] = {}  # pass -> the uniforms its programs read, last run
-        self._using: set | None = None  # while a pass runs: the uniforms of its programs
+        self.programs = ProgramCache(self.ctx, gpu.shaders)
         self._dummy = None
         self.env_cache = EnvironmentCache()
-        self._groups = None  # (split, knob values, its LightGroups): grouped once per split
         self.graph = FrameGraph(cache)
         self.context = PassContext(self)  # all a pass sees of the renderer
         self.scene = scene
         self.size = tuple(size)
         self.boxes = scene_boxes(scene)  # what the light frusta are fitted to
         self.bounds = bounds_of(self.boxes)  # Scene.bounds(), without sampling the animation again
-        self._frusta: dict = {}
+        self.lights = FrameLights(self.boxes)  # the light set-up: limit, budget, frusta
         # A light pass skips the pixels it cannot reach where another light does (passes/light.py);
         # off, every pixel runs the step's visibility (the tests compare the two).
         self.skip_unreached = True
-        self._light_knobs: dict = {}  # light -> its knob view, this frame's (knobs_for)
-        self._hard: set = set()  # lights this frame's budget shadows hard
         self._batches: list = []  # this frame's batches of hard lights (batched)
-        # At most this many lights a frame (None: all): a window's preview while the view moves.
-        self.light_limit: int | None = None
-        self.offered: list = []  # the lights the last frame had before the limit
-        # Keep each light's frustum as last fitted while the camera moves (a preview: its
-        # shadow passes stay cached); the first frame without it fits them to the camera again.
-        self.hold_frusta = False
         # The hard lights at infinity whose test is the exact one, drawn as batches (one depth
         # atlas, one screen pass: passes/hard_batch.py); off, a depth and a light pass per light
         # (the same picture: the tests compare the two).
@@ -89,53 +83,31 @@ class Renderer:
         self.program(step.program)  # compile now: a broken shader is reported before any frame
 
     def program(self, stages: dict, defines: dict | None = None):
-        # The step's enums by name (knobs.Knob.defines), then the caller's own.
-        defines = {**self.step.defines, **(defines or {})}
-        key = (tuple(sorted(stages.items())), tuple(sorted(defines.items())))
-        prog = self._programs.get(key)
-        if prog is None:
-            prog = self._programs[key] = self.gpu.shaders.program(self.ctx, stages, defines)
-        if self._using is not None:
-            self._using.update(prog)
-        return prog
+        """A program from the cache, with the step's enums by name (knobs.Knob.defines), then the
+        caller's own #defines."""
+        return self.programs.get(stages, {**self.step.defines, **(defines or {})})
 
     def compute(self, rel: str, defines: dict | None = None):
-        defines = {**self.step.defines, **(defines or {})}
-        key = (("comp", rel),), tuple(sorted(defines.items()))
-        prog = self._programs.get(key)
-        if prog is None:
-            prog = self._programs[key] = self.gpu.shaders.compute(self.ctx, rel, defines)
-        if self._using is not None:
-            self._using.update(prog)
-        return prog
+        return self.program({"comp": rel}, defines)
+
+    def uniforms_read(self, specs) -> set:
+        """The uniforms the programs `specs` ((stages, defines) pairs, as Pass.programs gives
+        them) read, as the cache recorded them when it built them."""
+        return set().union(*(self.programs.uniforms(stages, {**self.step.defines, **(defines or {})})
+                             for stages, defines in specs))
 
     def reload_shaders(self) -> None:
-        """Recompile every program from its files. On an error the old programs stay, the new
-        ones compiled so far are released, and the ShaderError propagates (the window shows it
-        and keeps drawing)."""
-        fresh = {}
-        try:
-            for key in self._programs:
-                stages, defines = dict(key[0]), dict(key[1])
-                fresh[key] = (self.gpu.shaders.compute(self.ctx, stages["comp"], defines) if "comp" in stages
-                              else self.gpu.shaders.program(self.ctx, stages, defines))
-        except Exception:
-            for prog in fresh.values():
-                prog.release()
-            raise
-        for old in self._programs.values():
-            if isinstance(old, moderngl.Program):
-                self.geometry.forget_program(old)
-            old.release()
-        self._programs = fresh
+        """Recompile every program from its files (ProgramCache.reload: on an error the old
+        ones stay and the ShaderError propagates)."""
+        self.programs.reload(self.geometry)
         self.graph.forget()  # what the old shaders drew is not what the new ones would
 
     def shader_files(self) -> set:
-        return {f for p in self._programs.values() for f in p.extra["files"]}
+        return self.programs.files()
 
     def live_uniforms(self) -> set[str]:
         """Every uniform the programs built so far read (the compiler drops the others)."""
-        return {name for prog in self._programs.values() for name in prog}
+        return self.programs.live_uniforms()
 
     # -- per-frame helpers ----------------------------------------------------------------------
     def bind_textures(self, prog, frame: Frame, units: dict[str, str]) -> None:
@@ -177,20 +149,114 @@ class Renderer:
         proj = matrix44.create_perspective_projection(cam.fov, w / h, near, far)
         return {"view": view, "proj": proj, "view_proj": view @ proj, "position": cam.position}
 
+    # -- the light set-up (lights/frame_lights.py), as the window, notebook and tools set it ----
+    light_limit = light_setting("light_limit", "At most this many lights a frame (None: all): a preview's.")
+    hold_frusta = light_setting("hold_frusta", "Keep each light's frustum as last fitted (a preview).")
+    offered = light_setting("offered", "The lights the last frame had before the limit.")
+
+    @property
+    def lights_offered(self) -> int:
+        return len(self.lights.offered)
+
+    def effective_light(self, light):
+        return self.lights.effective(light, self.knobs)
+
+    def brightest_lights(self, lights: list) -> list:
+        return self.lights.brightest(lights)
+
+    def light_budget(self, lights: list) -> list:
+        return self.lights.budget(lights, self.knobs)
+
     def frusta(self, lights: list, camera: np.ndarray) -> dict:
-        """Each light's frustum, fitted to what this camera sees: a pure function of the light
-        and the camera (the scene's boxes are fixed), kept from the last frame, since fitting
-        costs about 3 ms a light in Python and a still camera changes nothing."""
-        seen = camera.tobytes()
-        kept, out = {}, {}
-        for light in lights:
-            key = (repr(light), seen)
-            if key not in self._frusta and self.hold_frusta:  # the light's, fitted to an earlier camera
-                key = next((k for k in self._frusta if k[0] == key[0]), key)
-            kept[key] = self._frusta.get(key) or frustum.fit(light, self.boxes, camera)
-            out[light.name] = kept[key]
-        self._frusta = kept  # this frame's only: as many as there are lights
-        return out
+        return self.lights.frusta(lights, camera)
+
+    def knobs_for(self, light) -> KnobValues:
+        """The knob values a light's passes read: the step's, or the light's own settings from
+        this frame's budget (lights/frame_lights.py)."""
+        return self.lights.knobs_for(light, self.knobs)
+
+    # -- environment ----------------------------------------------------------------------------
+    @property
+    def uses_environment(self) -> bool:
+        return "split" in self.step.passes
+
+    def frame_lights(self, frame: Frame) -> list:
+        """The lights this frame shades with: the scene's own (environment lights aside), or,
+        in the environment steps, the split's area lights (and only those), the split run
+        first as a pass of the frame's graph (passes/environment.py: cached like the others)."""
+        if not self.uses_environment:
+            return self.lights.shaded(self.scene, self.knobs)
+        env_light = self.scene.environment_light() or DEFAULT_ENVIRONMENT
+        frame.put(("environment", None), env_light)  # what the environment passes read
+        split = SplitPass()
+        self.run(frame, self.graph.plan(self, frame, [split], wanted=split.outputs))
+        found = frame.resource("area_lights")
+        frame.environment = (env_light, found.map, found.split)
+        frame.light_groups = found.groups
+        return self.lights.shaded(self.scene, self.knobs, (env_light, found))
+
+    # -- the frame ------------------------------------------------------------------------------
+    def render(self, t: float = 0.0, interrupt=None) -> Frame:
+        """One frame at time t. `interrupt`, if given, is asked between passes (a step-6 frame
+        runs a pass or three per light): when it says True the frame stops there and
+        FrameInterrupted is raised, so that a window can answer a key within one pass, not one
+        frame. The graph then forgets its cache: a light's targets may be half drawn."""
+        frame = Frame(t=float(t), size=self.size, instances=self.scene.instances(float(t)),
+                      frusta={}, camera=self.camera())
+        # 1. lights: the scene's, or the environment split's (its own pass), for a preview the brightest
+        frame.lights = self.frame_lights(frame)
+        # 2. frusta: each light's fitted to the camera, its budget, the casters inside it
+        self.lights.set_up(frame, self.knobs)
+        self.batch(frame)
+        # 3. graph: the passes the scene and the step call for, checked, pruned and signed
+        passes, skipped = self.passes(frame.lights)
+        plan = self.graph.plan(self, frame, passes)
+        # 4. run: each pass that is not cached, its targets allocated first
+        self.ctx.viewport = (0, 0, *self.size)
+        self.run(frame, plan, interrupt)
+        # 5. read: the passes the scene does not call for, listed; the frame's memory
+        frame.ran += [(Pass(name, kind, (), ()), "skipped", reason) for name, kind, reason in skipped]
+        self.pool.end_frame()
+        frame.peak_bytes = self.pool.peak_bytes
+        return frame
+
+    def batch(self, frame: Frame) -> None:
+        """This frame's batches of hard lights (once a frame: the passes read them), each with
+        the casters of any of its lights."""
+        self._batches = self.batched(frame.lights)
+        for b in self._batches:
+            frame.caster_sets[b.name] = list({id(c): c for l in b.lights
+                                              for c in frame.caster_sets[l.name]}.values())
+
+    def run(self, frame: Frame, plan: list, interrupt=None) -> None:
+        """Run a plan's passes in order (a cached one's outputs restored), each listed in
+        frame.ran with its status; `interrupt` as render() says."""
+        def stop(where: str) -> None:
+            if interrupt():
+                self.graph.forget()
+                self.ctx.disable(moderngl.BLEND)  # a pass stopped within it leaves none on
+                # Leave no pass's framebuffer bound: the next frame's viewport would be set on
+                # it (moderngl keeps a viewport per framebuffer) and a map drawn in a corner.
+                self.pool.park()
+                raise FrameInterrupted(f"frame at t = {frame.t} stopped {where}")
+
+        for p, status, reason in plan:
+            if interrupt is not None:
+                stop(f"before {p.name}")
+            if status == "ran":
+                if interrupt is not None and p.kind == "visibility":  # the long screen-space one
+                    rows = max(8, BAND_PIXELS // max(self.size[0], 1))
+                    self.geometry.bands = (rows, lambda name=p.name: stop(f"within {name}"))
+                try:
+                    with self.gpu.timer.measure(p.name, frame.ms), frame.running(p):
+                        self.graph.allocate(self.context, frame, p)
+                        p.run(self.context, frame)
+                finally:
+                    self.geometry.bands = None
+                self.graph.remember(frame, p)
+            elif status == "cached":
+                self.graph.restore(frame, p)
+            frame.ran.append((p, status, p.note or reason))
 
     def passes(self, lights: list) -> tuple[list, list]:
         """This frame's passes, in order: the camera's G-buffer; for each light the step's
@@ -216,7 +282,7 @@ class Renderer:
                 program = UNSHADOWED
                 skipped += [(f"{k}[{light.name}]", k, "light casts no shadows") for k in PER_LIGHT
                             if k in self.step.passes]
-            elif (light.hard or light.name in self._hard) and "basis" in kinds:
+            elif (light.hard or light.name in self.lights.hard) and "basis" in kinds:
                 # A light of no extent has hard shadows: the exact binary test of step 1 is
                 # both cheaper and right, so no basis images, filters or blocker search. So is a
                 # light the budget shadows hard (too little of the light for a soft shadow).
@@ -234,6 +300,8 @@ class Renderer:
             out.append(LightPass(self.context, light, first=(len(out) == 1 + len(shadow)), program=program,
                                  reads=tuple(sorted(reads)),
                                  area=program is self.step.program and not light.hard))
+        if self.uses_environment:  # the background: the map as a cube texture
+            out.append(EnvironmentMapPass(self.context))
         out.append(ComposePass(self.context, inset_light=inset, lit=bool(lights)))
         return out, skipped
 
@@ -249,165 +317,16 @@ class Renderer:
         own_test = self.step.program.get("frag") == exact  # the step's test is the exact one
         chosen = [l for l in lights if l.casts_shadows and l.distant_cap() is not None
                   and (own_test or ("basis" in self.step.passes and exact
-                                    and (l.hard or l.name in self._hard)))]
+                                    and (l.hard or l.name in self.lights.hard)))]
         if len(chosen) < 2:
             return []
         sizes = [int(self.knobs_for(l)["shadow_map_size"]) for l in chosen]
         return batches(chosen, sizes)
 
-    def effective_light(self, light):
-        """The light as this step sees it: a light with an extent (a rect light, a directional
-        light with an angular size) scaled by the `light_size` knob where the step has one (the
-        steps before it render a rect light's map from its centre and ignore its extent)."""
-        if not light.sizable or "light_size" not in self.knobs.values:
-            return light
-        return light.scaled(float(self.knobs["light_size"]))
-
-    def light_budget(self, lights: list) -> list:
-        """Each shadowed light's own map size and M (lights/budget.py) where the step's
-        `light_budget` knob is on; [] where every light takes the step's knob values. The
-        shares are of all the lights this frame was offered (brightest_lights), so that a light
-        shaded alone or among a preview's few gets what it gets among the others."""
-        if not self.knobs.values.get("light_budget"):
-            return []
-        shadowed = [l for l in (self.offered or lights) if l.casts_shadows]
-        if not shadowed:
-            return []
-        k = self.knobs
-        shaded = {l.name for l in lights}
-        return [b for b in budget.plan(shadowed, int(k["shadow_map_size"]), int(k["M"]),
-                                       int(k.values.get("blocker_M", k["M"]))) if b.name in shaded]
-
-    def knobs_for(self, light) -> KnobValues:
-        """The knob values a light's passes read: the step's, or the light's own settings from
-        this frame's budget (a view of the step's with its map size and M replaced)."""
-        if light is None:
-            return self.knobs
-        return self._light_knobs.get(light.name, self.knobs)
-
-    # -- environment ----------------------------------------------------------------------------
-    @property
-    def uses_environment(self) -> bool:
-        return "split" in self.step.passes
-
-    def environment(self):
-        """(light, map, split, cached) for the environment steps; the split is computed once per
-        map, threshold and splitter (lights/split.py keeps it) and timed as the `split` pass."""
-        env_light = self.scene.environment_light() or DEFAULT_ENVIRONMENT
-        env = self.env_cache.load(env_light.map, env_light.sanitize)
-        split, cached = SPLITS.get(env, float(self.knobs["threshold"]), self.knobs["splitter"])
-        return env_light, env, split, cached
-
-    def frame_lights(self, frame: Frame) -> list:
-        """The lights this frame shades with: the scene's own (environment lights aside), or,
-        in the environment steps, the split's area lights (and only those)."""
-        if not self.uses_environment:
-            return self.brightest_lights([self.effective_light(l) for l in self.scene.direct_lights()])
-        with self.gpu.timer.measure("split", frame.ms):
-            env_light, env, split, cached = self.environment()
-            groups = self.light_groups(split, env)
-        frame.ran.append((Pass("split", "split", ("environment",), ("area_lights",)),
-                          "cached" if cached else "ran",
-                          f"{len(split.lights)} lights from {env.name}, t = {split.threshold}"
-                          + (" (cached)" if cached is True else
-                             f" (read from the disk cache, {split_store.folder()})" if cached == "disk" else "")
-                          + (f": {groups.describe()}" if groups.merged or groups.cut[0] else "")))
-        frame.environment = (env_light, env, split)
-        frame.light_groups = groups
-        return self.brightest_lights([self.effective_light(l) for l in area_lights(env_light, groups.lights)])
-
-    def light_groups(self, split, env) -> LightGroups:
-        """The split's lights sized by what they buy where the step has the knobs
-        (lights/light_groups.py: `rest_share` and its kin merge the dim ones, `cut_error` cuts
-        the wide bright ones), else every light of the split on its own."""
-        v = self.knobs.values
-        key = (float(v.get("rest_share", 0.0)), int(v.get("max_lights", len(split.lights))),
-               float(v.get("merge_error", 0.0)), float(v.get("cut_error", 0.0)))
-        kept = self._groups
-        if kept is None or kept[0] is not split or kept[1] != key:  # once per split and knobs
-            kept = self._groups = (split, key, group(split, *key, env=env))
-        return kept[2]
-
-    @property
-    def lights_offered(self) -> int:
-        return len(self.offered)
-
-    def brightest_lights(self, lights: list) -> list:
-        """The brightest `light_limit` of the lights, their colours scaled so that together
-        they give the light all of them give (a preview keeps the picture's exposure)."""
-        self.offered = lights
-        if self.light_limit is None or len(lights) <= self.light_limit:
-            return lights
-        power = [np.asarray(l.radiance, np.float64) for l in lights]
-        kept = sorted(range(len(lights)), key=lambda i: -float(power[i].mean()))[: max(self.light_limit, 1)]
-        gain = np.sum(power, axis=0) / np.maximum(np.sum([power[i] for i in kept], axis=0), 1e-12)
-        return [dataclasses.replace(lights[i], color=np.asarray(lights[i].color, np.float64) * gain)
-                for i in sorted(kept)]
-
-    def render(self, t: float = 0.0, interrupt=None) -> Frame:
-        """One frame at time t. `interrupt`, if given, is asked between passes (a step-6 frame
-        runs a pass or three per light): when it says True the frame stops there and
-        FrameInterrupted is raised, so that a window can answer a key within one pass, not one
-        frame. The graph then forgets its cache: a light's targets may be half drawn."""
-        frame = Frame(t=float(t), size=self.size, instances=self.scene.instances(float(t)),
-                      frusta={}, camera=self.camera())
-        lights = self.frame_lights(frame)
-        frame.frusta = self.frusta(lights, frame.camera["view_proj"])
-        frame.lights = lights
-        frame.budget = self.light_budget(lights)
-        self._light_knobs = {b.name: self.knobs.view(b.knobs()) for b in frame.budget}
-        self._hard = {b.name for b in frame.budget if b.hard}
-        frame.caster_sets = {l.name: casters_in_frustum(frame.instances, frame.frusta[l.name])
-                             for l in lights if l.casts_shadows}
-        self._batches = self.batched(lights)  # once a frame: the casters and passes read it
-        for b in self._batches:  # a batch's casters: those of any of its lights
-            frame.caster_sets[b.name] = list({id(c): c for l in b.lights
-                                              for c in frame.caster_sets[l.name]}.values())
-        passes, skipped = self.passes(lights)
-        self.ctx.viewport = (0, 0, *self.size)
-        plan = self.graph.plan(self, frame, passes)
-
-        def stop(where: str) -> None:
-            if interrupt():
-                self.graph.forget()
-                self.ctx.disable(moderngl.BLEND)  # a pass stopped within it leaves none on
-                # Leave no pass's framebuffer bound: the next frame's viewport would be set on
-                # it (moderngl keeps a viewport per framebuffer) and a map drawn in a corner.
-                self.pool.park()
-                raise FrameInterrupted(f"frame at t = {t} stopped {where}")
-
-        for p, status, reason in plan:
-            if interrupt is not None:
-                stop(f"before {p.name}")
-            if status == "ran":
-                self._using = set()
-                if interrupt is not None and p.kind == "visibility":  # the long screen-space one
-                    rows = max(8, BAND_PIXELS // max(self.size[0], 1))
-                    self.geometry.bands = (rows, lambda name=p.name: stop(f"within {name}"))
-                try:
-                    with self.gpu.timer.measure(p.name, frame.ms), frame.running(p):
-                        p.run(self.context, frame)
-                finally:
-                    self.pass_uniforms[p.name], self._using = self._using, None
-                    self.geometry.bands = None
-                self.graph.remember(self, frame, p)
-            elif status == "cached":
-                self.graph.restore(frame, p)
-            frame.ran.append((p, status, reason))
-        for name, kind, reason in skipped:
-            frame.ran.append((Pass(name, kind, (), ()), "skipped", reason))
-        self.pool.end_frame()
-        frame.peak_bytes = self.pool.peak_bytes
-        return frame
-
     def release(self) -> None:
         """Free every GL object this renderer made: targets, programs, buffers, placeholders."""
         self.pool.release_all()
-        for prog in self._programs.values():
-            if isinstance(prog, moderngl.Program):
-                self.geometry.forget_program(prog)
-            prog.release()
-        self._programs.clear()
+        self.programs.release(self.geometry)
         self.geometry.release()
         for tex in (self._dummy or {}).values():
             tex.release()

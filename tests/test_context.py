@@ -76,3 +76,28 @@ def test_the_pool_counts_and_keeps_its_buffers(gpu):
     fbo.use()  # still alive
     pool.release_all()
     assert pool.bytes() == 0
+
+
+def test_the_pool_allocates_a_declared_target_of_each_kind(gpu):
+    """A sized Target (gpu/textures.py) comes back from the pool as it declares it: a texture
+    array of its format, a depth renderbuffer, a depth texture, a buffer of its bytes; and the
+    pool counts the bytes the Target says."""
+    from lesson_app.gpu.textures import Target, TexturePool
+
+    pool = TexturePool(gpu.ctx)
+    try:
+        basis = Target("basis", "shadow_map_size", 4, "f2", layers=3).sized((16, 16))
+        tex = pool.allocate("basis[key]", basis)
+        assert (tex.size, tex.components, tex.dtype) == ((16, 16, 3), 4, "f2")
+        assert pool.bytes() == basis.nbytes == 16 * 16 * 3 * 4 * 2
+        assert pool.allocate("basis[key]", basis) is tex  # the same one back while its spec holds
+        depth = pool.allocate("d", Target("d", kind="depth").sized((8, 4)))
+        assert depth.size == (8, 4) and pool.allocate("d", Target("d", kind="depth").sized((8, 4))) is depth
+        atlas = pool.allocate("atlas", Target("atlas", kind="depth_texture").sized((32, 32)))
+        assert atlas.depth and atlas.size == (32, 32)
+        work = Target("work", components=4, dtype="u4", layers=2, kind="buffer").sized((8, 8))
+        assert pool.allocate("work", work).size == work.nbytes == 8 * 8 * 2 * 16
+        assert Target("half", divisor=2).sized((5, 3)).size == (3, 2)  # rounded up
+        assert basis.describe() == "16x16x3 4xf2" and "depth" in Target("d", kind="depth").sized((2, 2)).describe()
+    finally:
+        pool.release_all()

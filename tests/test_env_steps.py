@@ -10,43 +10,27 @@ from lesson_app.lights.envmap import load_env
 from lesson_app.lights.split import split_env
 from lesson_app.reference.truth import errors, reference
 from lesson_app.renderer import Renderer
+from scenes import camera, ground, sphere, write_scene
 
 SMALL = ["shadow_map_size=128", "M=4", "blocker_M=4"]
 
-PLANE = """
-[camera]
-position = [0.0, 3.0, 4.0]
-target = [0.0, 0.0, 0.0]
-fov = 50
-[[objects]]
-shape = "plane"
-size = [6.0, 6.0]
-albedo = [{rho}, {rho}, {rho}]
-[[objects]]
-shape = "sphere"
-radius = 0.6
-position = [0.0, 0.6, 0.0]
-albedo = [{rho}, {rho}, {rho}]
-casts_shadows = {sphere_shadows}
-"""
+CAMERA = camera([0.0, 3.0, 4.0])
 
 
-def _scene(tmp_path, rho=0.6, sphere_shadows="true", name="plane.toml"):
-    path = tmp_path / name
-    path.write_text(PLANE.format(rho=rho, sphere_shadows=sphere_shadows))
-    return str(path)
+def grey(rho):
+    return [rho, rho, rho]
 
 
-LONE = """
-[camera]
-position = [0.0, 3.0, 4.0]
-target = [0.0, 0.0, 0.0]
-[[objects]]
-shape = "plane"
-size = [6.0, 6.0]
-albedo = [{rho}, {rho}, {rho}]
-casts_shadows = {casts}
-"""
+def _scene(tmp_path, rho=0.6, sphere_shadows=True, name="plane.toml"):
+    """A sphere resting on a plane, both of albedo rho."""
+    return str(write_scene(tmp_path, name, {**CAMERA, "fov": 50},
+                           [ground(albedo=grey(rho)),
+                            sphere(0.6, [0.0, 0.6, 0.0], albedo=grey(rho), casts_shadows=sphere_shadows)]))
+
+
+def _lone_plane(tmp_path, rho, casts):
+    """A plane alone, of albedo rho, under the map."""
+    return write_scene(tmp_path, "lone.toml", CAMERA, [ground(albedo=grey(rho), casts_shadows=casts)])
 
 
 @pytest.mark.parametrize("step", ["env_split", "env_shadows"])
@@ -56,8 +40,7 @@ def test_furnace(gpu, tmp_path, step):
     t = 0.02, white splits into 24 lights up to 77 degrees wide, and treating each as a disc of
     its solid angle is 1.8 % off)."""
     rho = 0.6
-    scene = tmp_path / "lone.toml"
-    scene.write_text(LONE.format(rho=rho, casts="false"))
+    scene = _lone_plane(tmp_path, rho, casts=False)
     # The split's own lights (rest_share 0, cut_error 0): its 312 lights sized to step 6's 30
     # become wide caps whose horizon clipping is another 1.2 % off.
     sets = ["threshold=0.1"] + (SMALL + ["rest_share=0", "cut_error=0"] if step == "env_shadows" else [])
@@ -73,8 +56,7 @@ def test_a_lone_plane_barely_shadows_itself(gpu, tmp_path):
     """The same plane as a shadow caster, under the split's widest lights (t = 0.02, up to 77
     degrees): its own tilted depths leave V at 0.9 or more (measured 0.94), 0.99 on most of it
     (the slope-scaled bias absorbs most of the self-shadowing, not all)."""
-    scene = tmp_path / "lone.toml"
-    scene.write_text(LONE.format(rho=0.6, casts="true"))
+    scene = _lone_plane(tmp_path, 0.6, casts=True)
     r = headless.render(headless.Job.make("env_shadows", str(scene), (160, 120), 0.0, ["threshold=0.02"], env="white"))
     v = r.outputs["V"][r.outputs["A"] > 0]
     assert v.min() >= 0.9 and np.median(v) >= 0.99

@@ -13,6 +13,7 @@ from lesson_app.lights.volumes import Box, box_corners, clip_box, clip_planes, f
 from lesson_app.lights.types import DirectionalLight, RectLight
 from lesson_app.scene import transforms as tf
 from pyrr import matrix44
+import scenes
 
 
 def _camera(eye, target, fov=50.0, aspect=4 / 3, near=0.1, far=100.0):
@@ -47,28 +48,12 @@ def test_a_camera_inside_a_box_keeps_the_frustum_corners():
     assert ConvexHull(pts).volume == pytest.approx(ConvexHull(frustum_corners(vp)).volume, rel=1e-6)
 
 
-NEAR_LIGHT = """
-[camera]
-position = [0.0, 13.0, 15.0]
-target = [0.0, 0.0, 0.0]
-fov = 50
-[[objects]]
-shape = "plane"
-size = [{ground}, {ground}]
-[[objects]]
-name = "blocker"
-shape = "box"
-extents = [0.4, 0.02, 0.4]
-position = [0.0, 9.5, 0.0]
-[[lights]]
-name = "key"
-type = "rect"
-position = [0.0, 10.0, 0.0]
-direction = [0.0, -1.0, 0.0]
-width = 0.3
-height = 0.3
-intensity = 1200.0
-"""
+def _near_light(tmp_path, ground_size):
+    """A 0.4 m blocker 0.5 m under a small rect light 10 m above the ground."""
+    return scenes.write_scene(tmp_path, "near.toml", scenes.camera([0.0, 13.0, 15.0], fov=50),
+                              [scenes.ground(ground_size),
+                               scenes.box([0.4, 0.02, 0.4], [0.0, 9.5, 0.0], name="blocker")],
+                              [scenes.rect_light([0.0, 10.0, 0.0], 0.3, 1200.0, name="key")])
 
 
 def _ground_coverage(result, fr):
@@ -85,8 +70,7 @@ def test_a_blocker_near_the_light_over_a_large_ground(gpu, tmp_path, ground):
     near plane at the blocker (not at the light), the far plane at the ground, no field-of-view
     cap hit, and the visible ground spread over the map (the bounding box's corners gave it
     7 % of the map's width); a 400 m ground the camera sees a part of gets the same map."""
-    scene = tmp_path / "near.toml"
-    scene.write_text(NEAR_LIGHT.format(ground=ground))
+    scene = _near_light(tmp_path, ground)
     result = headless.render(headless.Job.make("csm", str(scene), (160, 120), 0.0, []))
     fr = result.frame.frusta["key"]
     assert 0.44 <= fr.near <= 0.49  # the blocker's top face is 0.49 m below the light

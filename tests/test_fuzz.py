@@ -24,6 +24,7 @@ from hypothesis import strategies as st
 
 from lesson_app.cli import main
 from lesson_app.lights.envmap import builtin, save_cube_exr, save_latlong_exr
+import scenes
 
 SECONDS = float(os.environ.get("LESSON_APP_FUZZ_SECONDS", "0"))
 
@@ -142,52 +143,19 @@ def test_fuzz_exr_files(tmp_path):
 
 # --- scene files ------------------------------------------------------------------------------------
 
-SCENE = """background = [0.05, 0.06, 0.08]
-ambient = 0.1
-[camera]
-position = [3.2, 2.6, 3.4]
-target = [0.0, 0.3, 0.0]
-fov = 45
-[[objects]]
-name = "ground"
-shape = "plane"
-size = [6.0, 6.0]
-[[objects]]
-shape = "box"
-extents = [0.8, 0.8, 0.8]
-position = [0.0, 0.4, 0.0]
-rotation = [0, 30, 0]
-scale = 1.0
-albedo = [0.8, 0.5, 0.3]
-casts_shadows = true
-[[objects]]
-shape = "mesh"
-file = "tri.obj"
-animation = { kind = "spin", axis = [0, 1, 0], speed = 30 }
-[[objects]]
-shape = "torus"
-major_radius = 1.0
-minor_radius = 0.25
-animation = { kind = "bob", amplitude = 0.2, frequency = 0.5 }
-[[lights]]
-name = "key"
-type = "rect"
-position = [-2.0, 3.0, -0.6]
-target = [0.0, 0.4, 0.0]
-width = 0.8
-height = 0.8
-intensity = 17.0
-[[lights]]
-type = "spot"
-position = [2.0, 4.0, 1.0]
-direction = [-0.4, -1.0, -0.2]
-cone = 50
-[[lights]]
-type = "directional"
-direction = [0.3, -1.0, 0.2]
-angle = 2.0
-color = [1.0, 0.9, 0.8]
-"""
+# Every kind of object and light, animations, the top-level keys: one key a line, for the edits.
+SCENE = scenes.scene_text(
+    scenes.camera([3.2, 2.6, 3.4], [0.0, 0.3, 0.0], fov=45),
+    [scenes.ground(name="ground"),
+     scenes.box([0.8, 0.8, 0.8], [0.0, 0.4, 0.0], rotation=[0, 30, 0], scale=1.0, albedo=[0.8, 0.5, 0.3],
+                casts_shadows=True),
+     {"shape": "mesh", "file": "tri.obj", "animation": {"kind": "spin", "axis": [0, 1, 0], "speed": 30}},
+     {"shape": "torus", "major_radius": 1.0, "minor_radius": 0.25,
+      "animation": {"kind": "bob", "amplitude": 0.2, "frequency": 0.5}}],
+    [scenes.rect_light([-2.0, 3.0, -0.6], 0.8, 17.0, name="key", target=[0.0, 0.4, 0.0]),
+     {"type": "spot", "position": [2.0, 4.0, 1.0], "direction": [-0.4, -1.0, -0.2], "cone": 50},
+     scenes.directional_light([0.3, -1.0, 0.2], angle=2.0, color=[1.0, 0.9, 0.8])],
+    background=[0.05, 0.06, 0.08], ambient=0.1)
 
 # Values a line's own may be replaced by: out of range, of the wrong type, extreme, empty.
 NASTY = ("nan", "inf", "-inf", "1e308", "-1e308", "1e-308", "0", "-1", "0.0", "3", "1e9",

@@ -307,3 +307,127 @@ def test_explain_shows_the_graph_with_its_edges(gpu):
     assert {"from": "basis[key]", "resource": "basis[key]", "to": "filter[key]"} in data["edges"]
     depth = next(p for p in data["passes"] if p["name"] == "depth[key]")
     assert depth["reads"] == ["scene", "frustum[key]"] and depth["writes"] == ["shadow_map[key]"]
+
+
+def test_the_graph_allocates_each_declared_target_before_the_pass_runs(gpu, monkeypatch):
+    """A pass declares its targets (name, size expression, format, layers); the graph sizes them
+    (the frame's size, a knob's value as a square's side, a divisor) and takes them from the
+    pool before run(), which finds them in `allocated`; the frame lists them for --explain."""
+    from lesson_app.gpu.textures import Target
+    from lesson_app.passes.base import Pass
+
+    seen = {}
+
+    class Declaring(Pass):
+        def targets(self, ctx):
+            return [Target("probe_map", "shadow_map_size", 2, "f2", layers=3),
+                    Target("probe_half", divisor=3), Target("probe_depth", kind="depth")]
+
+        def run(self, ctx, frame):
+            seen.update(self.allocated)
+            seen["held"] = dict(ctx.pool.held())
+
+    probe = _Probe((), ())
+    probe.p = Declaring("probe", "shade", (("radiance", None),), (("radiance", None),))
+    _with_probe(monkeypatch, probe, "visibility[key]")
+    job = headless.Job.make("shadow_map", "default", (64, 48), 0.0, ["shadow_map_size=256"])
+    r = _renderer(job)
+    try:
+        frame = r.render(0.0)
+        text = headless.explain(headless.Result(frame.read(), dict(frame.ms), "", list(frame.ran),
+                                                frame.peak_bytes, frame))
+    finally:
+        r.release()
+    m, half, depth = seen["probe_map"], seen["probe_half"], seen["probe_depth"]
+    assert (m.size, m.components, m.dtype) == ((256, 256, 3), 2, "f2")
+    assert (half.size, half.components, half.dtype) == ((22, 16), 4, "f4")  # 64/3, 48/3 rounded up
+    assert depth.size == (64, 48)
+    assert seen["held"]["probe_map"] is m  # the pool's own, taken before the pass ran
+    listed = {name: t for p, name, t in frame.allocations if p == "probe"}
+    assert listed["probe_map"].size == (256, 256) and listed["probe_map"].layers == 3
+    # The engine's passes declare theirs too: the key light's map at the knob's size, R32F.
+    shadow = {name: t for p, name, t in frame.allocations if p == "depth[key]"}["shadow_map[key]"]
+    assert (shadow.size, shadow.components, shadow.dtype) == ((256, 256), 1, "f4")
+    assert "  probe_map: 256x256x3 2xf2, for probe" in text
+    assert "  gbuffer_position: 64x48 4xf4, for gbuffer" in text
+
+
+def test_a_shadow_pass_is_signed_once_a_frame_by_its_programs_uniforms(gpu, monkeypatch):
+    """The program cache records each program's uniforms when it builds it, so a pass is signed
+    before it runs and only then: once a frame, the first frame's signature the one a still
+    frame finds again."""
+    from lesson_app.graph import FrameGraph
+    from lesson_app.gpu.programs import ProgramCache
+    from lesson_app.passes.filters import FilterPass
+
+    signed = []
+    original = FrameGraph.signature
+
+    def counted(self, renderer, frame, p):
+        signed.append(p.name)
+        return original(self, renderer, frame, p)
+
+    monkeypatch.setattr(FrameGraph, "signature", counted)
+    job = headless.Job.make("csm", "contact", (64, 48), 0.0, ["filter=blur", "kernel=5"])
+    r = _renderer(job)
+    try:
+        for _ in range(3):
+            frame = r.render(0.0)
+        # What the filter's signature reads: its blur program's uniforms, known before it ran.
+        light = frame.lights[0]
+        uniforms = r.uniforms_read(FilterPass(r.context, light).programs(r.context))
+    finally:
+        r.release()
+    assert signed == ["depth[key]", "basis[key]", "filter[key]"] * 3
+    assert "u_kernel_shape" in uniforms and "u_kernel" in uniforms
+    cache = ProgramCache(gpu.ctx, gpu.shaders)
+    try:
+        stages = {"vert": "common/depth.vert", "frag": "common/depth.frag"}
+        assert cache.uniforms(stages, {}) == set(cache.get(stages, {})) and "u_model" in cache.uniforms(stages, {})
+    finally:
+        cache.release(r.geometry)
+
+
+def test_the_split_and_the_cube_map_are_passes_cached_like_the_others(gpu):
+    """The environment's split into area lights and its cube map are passes of the graph: run
+    on the first frame, cached on a still one (the split's time is its pass's), and re-run when
+    a knob they read changes, each alone: the threshold re-runs the split (and the map reading
+    it), the split view the map only."""
+    from lesson_app.renderer import Renderer
+
+    job = headless.Job.make("env_split", "default", (64, 48), 0.0, ["threshold=0.0733"], env="studio")
+    assert "show_split" in job.knobs.values
+    r = Renderer(headless.shared_gpu(), job.scene, job.step, job.knobs, job.size)
+    status = lambda f: {p.name: s for p, s, _ in f.ran if p.name in ("split", "environment_map")}
+    try:
+        first = r.render(0.0)
+        shown = first.read()["display"].copy()
+        assert status(first) == {"split": "ran", "environment_map": "ran"}
+        assert first.ran[0][0].name == "split" and "split" in first.ms
+        assert "lights from studio" in first.ran[0][2]
+        still = r.render(0.0)
+        assert status(still) == {"split": "cached", "environment_map": "cached"}
+        assert still.environment[2] is first.environment[2]  # the split, restored
+        assert (still.read()["display"] == shown).all()
+        job.knobs.set("show_split", not job.knobs["show_split"])
+        assert status(r.render(0.0)) == {"split": "cached", "environment_map": "ran"}
+        job.knobs.set("threshold", 0.0734)
+        assert status(r.render(0.0)) == {"split": "ran", "environment_map": "ran"}
+    finally:
+        r.release()
+
+
+def test_the_renderer_forwards_its_light_set_up():
+    """The window and the tools set the light set-up on the renderer (lights/frame_lights.py
+    holds it): the limit, the held frusta, the lights offered."""
+    from lesson_app.renderer import Renderer
+
+    job = headless.Job.make("pcf", "default", (32, 24), 0.0)
+    r = Renderer(headless.shared_gpu(), job.scene, job.step, job.knobs, job.size)
+    try:
+        r.light_limit, r.hold_frusta = 1, True
+        assert (r.lights.light_limit, r.lights.hold_frusta) == (1, True)
+        frame = r.render(0.0)
+        assert r.lights_offered == len(r.offered) == len(job.scene.direct_lights()) >= len(frame.lights) == 1
+    finally:
+        r.release()

@@ -12,6 +12,7 @@ import pytest
 from lesson_app import headless
 from lesson_app.lights.envmap import LUMINANCE, EnvMap, save_cube_exr
 from lesson_app.reference.truth import errors, reference
+import scenes
 from oracles import pcf_oracle
 from test_window import display, open_app  # noqa: F401 - the window's fixtures (Xvfb)
 
@@ -51,23 +52,13 @@ def write(tmp_path, name, text):
 
 # --- grazing light: N.L close to 0 ---------------------------------------------------------------
 
-GRAZING = """
-[camera]
-position = [0.0, 5.0, 6.0]
-target = [0.0, 0.0, 0.0]
-fov = 45
-[[objects]]
-shape = "plane"
-size = [6.0, 6.0]
-[[objects]]
-shape = "box"
-extents = [0.6, 0.6, 0.6]
-position = [0.0, 0.3, 0.0]
-[[lights]]
-type = "directional"
-direction = [{dx}, {dy}, 0.0]
-angle = {angle}
-"""
+def grazing_scene(tmp_path, elevation, angle):
+    """A box on the ground under a sun of angular size `angle` at `elevation` (radians) above
+    the horizon."""
+    return scenes.write_scene(tmp_path, "grazing.toml", scenes.camera([0.0, 5.0, 6.0], fov=45),
+                              [scenes.ground(), scenes.box([0.6, 0.6, 0.6], [0.0, 0.3, 0.0])],
+                              [scenes.directional_light([math.cos(elevation), -math.sin(elevation), 0.0],
+                                                        angle=angle)])
 
 
 @functools.lru_cache(maxsize=None)
@@ -96,7 +87,7 @@ def test_grazing_light(gpu, tmp_path, step, sets, elevation, angle):
     """A light at the ground's horizon: V in [0, 1] and the ground's unshadowed irradiance E equal
     to the disc's horizon-clipped integral (0 for a point light exactly parallel)."""
     e = math.radians(elevation)
-    scene = write(tmp_path, "grazing.toml", GRAZING.format(dx=math.cos(e), dy=-math.sin(e), angle=angle))
+    scene = grazing_scene(tmp_path, e, angle)
     r = render(step, scene, sets)
     bounded(r)
     ground = on_ground(r)
@@ -107,27 +98,11 @@ def test_grazing_light(gpu, tmp_path, step, sets, elevation, angle):
 
 # --- a blocker clipped by the light's near plane ---------------------------------------------------
 
-CLIPPED = """
-[camera]
-position = [1.0, 5.5, 6.0]
-target = [1.0, 0.5, 0.0]
-fov = 50
-[[objects]]
-shape = "plane"
-size = [6.0, 6.0]
-[[objects]]
-shape = "box"
-extents = [0.6, 2.0, 1.2]
-position = [0.7, 3.0, 0.0]
-[[lights]]
-name = "key"
-type = "rect"
-position = [0.0, 3.0, 0.0]
-direction = [0.0, -1.0, 0.0]
-width = 0.5
-height = 0.5
-intensity = 20.0
-"""
+def clipped_scene(tmp_path):
+    """A tall box beside a rect light, its upper half above the light's plane."""
+    return scenes.write_scene(tmp_path, "clipped.toml", scenes.camera([1.0, 5.5, 6.0], [1.0, 0.5, 0.0], fov=50),
+                              [scenes.ground(), scenes.box([0.6, 2.0, 1.2], [0.7, 3.0, 0.0])],
+                              [scenes.rect_light([0.0, 3.0, 0.0], 0.5, 20.0, name="key")])
 
 
 # Step 1's V is binary against a binary truth: its RMSE is the square root of the share of pixels
@@ -139,7 +114,7 @@ def test_blocker_through_the_lights_plane(gpu, tmp_path, step, rmse, umbra_mean)
     """A box whose upper half is behind the light, beside it: what the map holds of it reaches
     from the near plane to 1 m below the light, so receivers far out see d - z close to 1.
     Against the ray-cast truth (the light's centre for steps 1 and 3, its area for step 4)."""
-    scene = write(tmp_path, "clipped.toml", CLIPPED)
+    scene = clipped_scene(tmp_path)
     job = headless.Job.make(step, str(scene), SIZE, 0.0, ["shadow_map_size=512"])
     result = headless.render(job)
     v = bounded(result)
@@ -169,39 +144,23 @@ def test_blocker_through_the_lights_plane(gpu, tmp_path, step, rmse, umbra_mean)
 
 # --- [w * f_bar] -> 0 in the blocker average -------------------------------------------------------
 
-THIN = """
-[camera]
-position = [0.0, 4.0, 5.0]
-target = [0.0, 0.0, 0.0]
-fov = 50
-[[objects]]
-shape = "plane"
-size = [6.0, 6.0]
-[[objects]]
-shape = "cylinder"
-radius = 0.004
-height = 1.0
-position = [0.0, 1.5, 0.0]
-casts_shadows = {pole}
-[[lights]]
-name = "key"
-type = "rect"
-position = [0.0, 4.0, 0.0]
-direction = [0.0, -1.0, 0.0]
-width = 1.5
-height = 1.5
-intensity = 5.0
-"""
+def thin_scene(tmp_path, pole):
+    """A pole of radius 4 mm under a wide rect light; with `pole` false it casts no shadow."""
+    pole_table = {"shape": "cylinder", "radius": 0.004, "height": 1.0, "position": [0.0, 1.5, 0.0],
+                  "casts_shadows": pole}
+    return scenes.write_scene(tmp_path, "thin.toml", scenes.camera([0.0, 4.0, 5.0], fov=50),
+                              [scenes.ground(), pole_table],
+                              [scenes.rect_light([0.0, 4.0, 0.0], 1.5, 5.0, name="key")])
 
 
 @pytest.mark.parametrize("normalise", ["true", "false"])
-@pytest.mark.parametrize("pole", ["true", "false"], ids=["a 4 mm pole", "nothing"])
+@pytest.mark.parametrize("pole", [True, False], ids=["a 4 mm pole", "nothing"])
 def test_vanishing_blocker_weight(gpu, tmp_path, normalise, pole):
     """A pole a tenth of a texel wide, or nothing at all, under a wide light: [w * f_bar] is
     tiny or (unnormalised, through the series' ripple) noise about 0. z_avg = [w f_bar z] /
     [w f_bar] must stay a depth in [0, d], and V in [0, 1], close to 1 (the pole hides almost
     none of the light)."""
-    scene = write(tmp_path, "thin.toml", THIN.format(pole=pole))
+    scene = thin_scene(tmp_path, pole)
     r = render("filter_size", scene, ["shadow_map_size=256", f"normalise={normalise}", "alpha=0"])
     v = bounded(r)
     debug = r.frame.read_target("light_debug")[::-1]
@@ -229,21 +188,12 @@ def test_pcf_kernel_larger_than_the_map(gpu):
 
 # --- degenerate, zero-area and NaN-vertex triangles ------------------------------------------------
 
-MESH_SCENE = """
-[camera]
-position = [2.0, 3.0, 3.0]
-target = [0.0, 0.3, 0.0]
-fov = 45
-[[objects]]
-shape = "plane"
-size = [4.0, 4.0]
-[[objects]]
-shape = "mesh"
-file = "{mesh}"
-[[lights]]
-type = "directional"
-direction = [-0.3, -1.0, -0.2]
-"""
+def mesh_scene(tmp_path, name, mesh):
+    """The mesh file `mesh` (beside the scene) on a ground under a sun."""
+    return scenes.write_scene(tmp_path, name, scenes.camera([2.0, 3.0, 3.0], [0.0, 0.3, 0.0], fov=45),
+                              [scenes.ground(4.0), {"shape": "mesh", "file": mesh}],
+                              [scenes.directional_light([-0.3, -1.0, -0.2])])
+
 
 # A tent of two triangles at an angle: their normals split at the crease (with a flat pair the
 # unused vertices happen to vanish on the way, and a NaN among them would go unseen).
@@ -261,28 +211,14 @@ def test_broken_triangles_are_dropped(gpu, tmp_path, step):
     mesh without them (and its NaN vertices do not reach the scene's bounds)."""
     write(tmp_path, "good.obj", GOOD)
     write(tmp_path, "broken.obj", BROKEN)
-    good = render(step, write(tmp_path, "good.toml", MESH_SCENE.format(mesh="good.obj")))
-    broken = render(step, write(tmp_path, "broken.toml", MESH_SCENE.format(mesh="broken.obj")))
+    good = render(step, mesh_scene(tmp_path, "good.toml", "good.obj"))
+    broken = render(step, mesh_scene(tmp_path, "broken.toml", "broken.obj"))
     bounded(broken)
     for name in ("rgb", "V", "P"):
         assert np.array_equal(good.outputs[name], broken.outputs[name]), name
 
 
 # --- environment maps: black, one-texel sun, 1e-6 to 1e6 --------------------------------------------
-
-ENV_SCENE = """
-[camera]
-position = [0.0, 3.0, 4.0]
-target = [0.0, 0.3, 0.0]
-fov = 50
-[[objects]]
-shape = "plane"
-size = [6.0, 6.0]
-[[objects]]
-shape = "sphere"
-radius = 0.5
-position = [0.0, 0.6, 0.0]
-"""
 
 def _cube_file(tmp_path, faces, name):
     path = tmp_path / name
@@ -305,7 +241,9 @@ def _decades(n=8):
 
 
 def env_scene(tmp_path):
-    return write(tmp_path, "env.toml", ENV_SCENE)
+    """A sphere above the ground, lit by the map alone."""
+    return scenes.write_scene(tmp_path, "env.toml", scenes.camera([0.0, 3.0, 4.0], [0.0, 0.3, 0.0], fov=50),
+                              [scenes.ground(), scenes.sphere(0.5, [0.0, 0.6, 0.0])])
 
 
 def _lights_irradiance_up(split):

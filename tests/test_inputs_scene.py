@@ -7,7 +7,6 @@ written; a value in range is a finite picture and the number the loaded scene ho
 extent of the primitive it made, the direction it points), or, where another rule of the format
 refuses it (a primitive too thin for any face), that rule's line naming the file and table."""
 
-import json
 import math
 
 import numpy as np
@@ -21,7 +20,8 @@ from lesson_app.scene import format as scene_format
 from lesson_app.scene import meshes
 from lesson_app.scene import transforms as tf
 from lesson_app.steps import get_step
-from test_inputs import (RANDOM, accepted, finite_exr, fresh_folder, positive_zero, refused, run, text,
+from scenes import toml_text
+from test_inputs import (RANDOM, accepted, finite_exr, fresh_folder, positive_zero, refused, run,
                          with_examples)
 from test_properties import SETTINGS
 
@@ -52,30 +52,6 @@ def scene_of(light: str) -> dict:
         ],
         "lights": [dict(LIGHTS[light])],
     }
-
-
-def toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return text(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
-
-
-def toml_text(scene: dict) -> str:
-    lines = [f"{k} = {toml_value(v)}" for k, v in scene.items() if not isinstance(v, (dict, list))
-             or (isinstance(v, list) and not isinstance(v[0], dict))]
-    for key, v in scene.items():
-        if isinstance(v, dict):
-            lines += [f"[{key}]"] + [f"{k} = {toml_value(x)}" for k, x in v.items()]
-        elif isinstance(v, list) and isinstance(v[0], dict):
-            for table in v:
-                lines += [f"[[{key}]]"] + [f"{k} = {toml_value(x)}" for k, x in table.items()]
-    return "\n".join(lines) + "\n"
 
 
 def _unit(v) -> np.ndarray:

@@ -7,33 +7,16 @@ import pytest
 from conftest import read_texture
 from lesson_app import headless
 from lesson_app.passes.filters import sat_scale
-
-SLAB = """
-[camera]
-position = [0.0, 9.0, 4.5]
-target = [0.0, 0.0, 0.0]
-fov = 50
-[[objects]]
-name = "ground"
-shape = "plane"
-size = [6.0, 6.0]
-casts_shadows = {ground}
-[[objects]]
-name = "slab"
-shape = "box"
-extents = [2.0, 0.1, 2.0]
-position = [0.0, 6.0, 0.0]
-casts_shadows = {slab}
-[[lights]]
-type = "directional"
-direction = [0.05, -1.0, 0.02]
-"""
+import scenes
 
 
-def _slab(tmp_path, ground="true", slab="true"):
-    path = tmp_path / "slab.toml"
-    path.write_text(SLAB.format(ground=ground, slab=slab))
-    return str(path)
+def _slab(tmp_path, ground=True, slab=True):
+    """A wide slab 6 m over the ground under a sun near the zenith; either may cast no shadow."""
+    return str(scenes.write_scene(
+        tmp_path, "slab.toml", scenes.camera([0.0, 9.0, 4.5], fov=50),
+        [scenes.ground(name="ground", casts_shadows=ground),
+         scenes.box([2.0, 0.1, 2.0], [0.0, 6.0, 0.0], name="slab", casts_shadows=slab)],
+        [scenes.directional_light([0.05, -1.0, 0.02])]))
 
 
 def render(step, scene="default", sets=(), size=(200, 120)):
@@ -66,7 +49,7 @@ def test_far_receiver_behind_a_blocker_near_the_light_stays_dark(gpu, tmp_path):
 
 
 def test_map_with_no_casters_is_lit_everywhere(gpu, tmp_path):
-    scene = _slab(tmp_path, ground="false", slab="false")
+    scene = _slab(tmp_path, ground=False, slab=False)
     for filt in ("blur", "sat", "mip"):
         csm = render("csm", scene, [f"filter={filt}"])
         assert np.abs(csm.outputs["V"] - 1.0).max() <= 1e-3, filt

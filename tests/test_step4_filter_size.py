@@ -8,34 +8,17 @@ from conftest import read_texture
 from lesson_app import headless
 from lesson_app.reference import fourier
 from lesson_app.reference.truth import errors, reference
+import scenes
 from oracles import check_hard_case, light_samples, plane_fall, plane_limited, plane_slope
 
 SIZE = (200, 120)
 
-TOP_DOWN = """
-[camera]
-position = [0.6, 7.0, 0.0]
-target = [0.6, 0.0, 0.0]
-up = [0, 0, -1]
-fov = 40
-[[objects]]
-name = "ground"
-shape = "plane"
-size = [6.0, 6.0]
-[[objects]]
-name = "box"
-shape = "box"
-extents = [0.8, 1.2, 0.8]
-position = [0.0, 0.6, 0.0]
-[[lights]]
-name = "key"
-type = "rect"
-position = [-2.5, 3.5, 0.0]
-target = [0.4, 0.0, 0.0]
-width = 1.0
-height = 1.0
-intensity = 20.0
-"""
+def top_down_scene(tmp_path):
+    """A box on the ground under a rect light to its side, seen from straight above."""
+    return scenes.write_scene(tmp_path, "top.toml",
+                              scenes.camera([0.6, 7.0, 0.0], [0.6, 0.0, 0.0], up=[0, 0, -1], fov=40),
+                              [scenes.ground(name="ground"), scenes.box([0.8, 1.2, 0.8], [0.0, 0.6, 0.0], name="box")],
+                              [scenes.rect_light([-2.5, 3.5, 0.0], 1.0, 20.0, name="key", target=[0.4, 0.0, 0.0])])
 
 
 def render(scene, sets=(), size=SIZE, step="filter_size"):
@@ -156,8 +139,7 @@ def _penumbra_widths(result, xs):
 
 
 def test_penumbra_widens_away_from_the_contact(gpu, tmp_path):
-    scene = tmp_path / "top.toml"
-    scene.write_text(TOP_DOWN)
+    scene = top_down_scene(tmp_path)
     result, _ = render(str(scene), ["shadow_map_size=512"], size=(320, 320))
     widths = _penumbra_widths(result, [0.55, 0.9, 1.3, 1.8])
     assert (np.diff(widths) > 0).all(), widths
@@ -175,30 +157,12 @@ def test_light_size_zero_is_step_one(gpu):
     assert {"basis", "filter"} <= skipped
 
 
-FAR_BLOCKERS = """
-[camera]
-position = [0.0, 2.5, 5.0]
-target = [0.0, 0.5, 0.0]
-fov = 50
-[[lights]]
-type = "rect"
-position = [1.0, 6.0, 2.0]
-target = [0.0, 0.0, 0.0]
-width = 1.0
-height = 1.0
-intensity = 60
-[[objects]]
-shape = "plane"
-size = [8.0, 8.0]
-[[objects]]
-shape = "sphere"
-radius = 0.5
-position = [0.0, 1.6, 0.0]
-[[objects]]
-shape = "sphere"
-radius = 0.4
-position = [-1.5, 0.4, 0.5]
-"""
+def far_blockers_scene(tmp_path):
+    """A sphere a metre above the ground and one resting on it, under a rect light."""
+    return scenes.write_scene(tmp_path, "far.toml", scenes.camera([0.0, 2.5, 5.0], [0.0, 0.5, 0.0], fov=50),
+                              [scenes.ground(8.0), scenes.sphere(0.5, [0.0, 1.6, 0.0]),
+                               scenes.sphere(0.4, [-1.5, 0.4, 0.5])],
+                              [scenes.rect_light([1.0, 6.0, 2.0], 1.0, 60, target=[0.0, 0.0, 0.0])])
 
 
 def test_screen_contact_makes_no_blocker_of_its_own(gpu, tmp_path):
@@ -208,8 +172,7 @@ def test_screen_contact_makes_no_blocker_of_its_own(gpu, tmp_path):
     themselves, nor the upper sphere the ground. What it changes is the crevice where the
     resting sphere meets the ground (closer than a few texels of a coarse map), only darker,
     and nearer the truth."""
-    path = tmp_path / "far.toml"
-    path.write_text(FAR_BLOCKERS)
+    path = far_blockers_scene(tmp_path)
     on, _ = render(str(path), ["shadow_map_size=128"], size=(320, 240))
     off, _ = render(str(path), ["screen_contact=0", "shadow_map_size=128"], size=(320, 240))
     d = on.outputs["V"] - off.outputs["V"]
@@ -227,40 +190,23 @@ def test_screen_contact_makes_no_blocker_of_its_own(gpu, tmp_path):
     assert after.mean() < 0.6 * before.mean(), (after.mean(), before.mean())
 
 
-SLAB = """
-[camera]
-position = [0.0, 1.5, 6.5]
-target = [0.0, 0.5, 0.0]
-fov = 50
-[[objects]]
-shape = "plane"
-size = [6.0, 6.0]
-casts_shadows = {ground}
-[[objects]]
-shape = "box"
-extents = {slab}
-position = [0.0, {height}, 0.0]
-casts_shadows = {casts}
-[[lights]]
-name = "key"
-type = "rect"
-position = [0.0, {light_y}, 0.0]
-direction = [0.0, -1.0, 0.0]
-width = {light_w}
-height = {light_w}
-intensity = 2.0
-"""
+def slab_scene(tmp_path, ground, slab, height, casts, light_y, light_w):
+    """A box of extents `slab` at `height` over the ground, under a square rect light of width
+    `light_w` at `light_y` facing down; either the ground or the box may cast no shadow."""
+    return scenes.write_scene(tmp_path, "case.toml", scenes.camera([0.0, 1.5, 6.5], [0.0, 0.5, 0.0], fov=50),
+                              [scenes.ground(casts_shadows=ground),
+                               scenes.box(slab, [0.0, height, 0.0], casts_shadows=casts)],
+                              [scenes.rect_light([0.0, light_y, 0.0], light_w, 2.0, name="key")])
 
 
 @pytest.mark.parametrize("case, fmt", [
-    ("no blockers", dict(ground="false", slab="[1, 0.2, 1]", height=2.0, casts="false", light_y=5.0, light_w=1.0)),
-    ("everything blocked", dict(ground="true", slab="[8, 0.2, 8]", height=3.0, casts="true", light_y=5.0, light_w=1.0)),
-    ("blocker at the near plane", dict(ground="true", slab="[1, 0.2, 1]", height=4.85, casts="true", light_y=5.0, light_w=1.0)),
-    ("light larger than the scene", dict(ground="true", slab="[1, 0.2, 1]", height=1.0, casts="true", light_y=5.0, light_w=20.0)),
+    ("no blockers", dict(ground=False, slab=[1, 0.2, 1], height=2.0, casts=False, light_y=5.0, light_w=1.0)),
+    ("everything blocked", dict(ground=True, slab=[8, 0.2, 8], height=3.0, casts=True, light_y=5.0, light_w=1.0)),
+    ("blocker at the near plane", dict(ground=True, slab=[1, 0.2, 1], height=4.85, casts=True, light_y=5.0, light_w=1.0)),
+    ("light larger than the scene", dict(ground=True, slab=[1, 0.2, 1], height=1.0, casts=True, light_y=5.0, light_w=20.0)),
 ])
 def test_hard_cases_are_finite_and_bounded(gpu, tmp_path, case, fmt):
-    scene = tmp_path / "case.toml"
-    scene.write_text(SLAB.format(**fmt))
+    scene = slab_scene(tmp_path, **fmt)
     for filt in ("sat", "mip"):
         result, _ = render(str(scene), [f"filter={filt}", "light_size=4" if "larger" in case else "light_size=1"])
         v, ground = check_hard_case(result, case)

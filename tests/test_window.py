@@ -91,15 +91,15 @@ def test_opens_on_the_default_scene_animated(open_app):
     assert len(np.unique(first.reshape(-1, 3), axis=0)) > 50
     time.sleep(0.3)
     assert not np.array_equal(frame(app), first)  # the robot dances on
-    assert STEPS[0].title in app.title and app.title.endswith(" ms")
+    assert STEPS[0].title in app.title.text and app.title.text.endswith(" ms")
     glfw.set_window_size(app.display.window, 400, 240)  # the picture follows the window's size
     for _ in range(50):
         resized = frame(app)
         if resized.shape[:2] == (240, 400):
             break
     # playing, the frames are previews at the resolution that keeps ten a second
-    assert resized.shape[:2] == (240, 400) and app.size == (400, 240)
-    assert app.left.size == app.level.size((400, 240))
+    assert resized.shape[:2] == (240, 400) and app.layout.size == (400, 240)
+    assert app.left.size == app.scheduler.level.size((400, 240))
     assert (resized != background).any(axis=-1).mean() > 0.5
     assert app.gl_error is None and app.shader_error is None
 
@@ -160,10 +160,10 @@ def test_split_view_shows_both_steps_either_side_of_a_draggable_divider(open_app
     assert (split[below, x - 1: x + 1] > 200).all()  # the divider
     assert {"label:pcf", "label:shadow_map"} <= set(app.panel.shown)
     # Drag the divider to three quarters of the width: more of the left step shows.
-    app.on_cursor(app.display.window, x, 90)
-    app.on_mouse_button(app.display.window, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
-    app.on_cursor(app.display.window, 240, 90)
-    app.on_mouse_button(app.display.window, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+    app.input.on_cursor(app.display.window, x, 90)
+    app.input.on_mouse_button(app.display.window, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+    app.input.on_cursor(app.display.window, 240, 90)
+    app.input.on_mouse_button(app.display.window, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
     assert app.session.divider == pytest.approx(0.75)
     moved = frame(app)
     assert np.array_equal(moved[below, :238], pcf[below, :238])
@@ -181,9 +181,9 @@ def test_split_view_opens_the_comparison_of_the_step_chosen(open_app):
     press(app, glfw.KEY_C)  # PCF is compared with what the next slide adds: CSM
     frame(app)
     assert (app.left.step.id, app.right.step.id) == ("pcf", "csm")
-    app.title_at = 0.0
+    app.title.at = 0.0
     frame(app)
-    assert f"2 {get_step('pcf').title} | 3 {get_step('csm').title}" in app.title
+    assert f"2 {get_step('pcf').title} | 3 {get_step('csm').title}" in app.title.text
     shown = {}
     for number in range(1, len(STEPS) + 1):  # a step chosen in the split view brings its pair
         go_to_step(app, number)
@@ -206,19 +206,19 @@ def test_home_brings_the_scene_files_camera_back(open_app):
     app = open_app("shadow_map")
     home = frame(app)
     win = app.display.window
-    app.on_cursor(win, 100, 100)
-    app.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
-    app.on_cursor(win, 180, 60)
-    app.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
-    app.on_scroll(win, 0, 3)
+    app.input.on_cursor(win, 100, 100)
+    app.input.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+    app.input.on_cursor(win, 180, 60)
+    app.input.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+    app.input.on_scroll(win, 0, 3)
     assert not np.array_equal(frame(app), home)
     press(app, glfw.KEY_HOME)
     assert app.scene.camera.position == pytest.approx(scene_file_camera())
     assert np.array_equal(frame(app), home)
-    app.on_cursor(win, 100, 100)  # and the orbit goes on from there
-    app.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
-    app.on_cursor(win, 120, 100)
-    app.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+    app.input.on_cursor(win, 100, 100)  # and the orbit goes on from there
+    app.input.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+    app.input.on_cursor(win, 120, 100)
+    app.input.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
     after = app.scene.camera.position
     assert after[1] == pytest.approx(scene_file_camera()[1])  # a level drag: the same height
 
@@ -254,17 +254,17 @@ def test_orbit_and_zoom_move_the_camera_of_the_window_only(open_app):
     start = app.scene.camera.position.copy()
     target = app.scene.camera.target
     win = app.display.window
-    app.on_cursor(win, 100, 100)
-    app.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
-    app.on_cursor(win, 160, 80)
-    app.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+    app.input.on_cursor(win, 100, 100)
+    app.input.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+    app.input.on_cursor(win, 160, 80)
+    app.input.on_mouse_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
     moved = app.scene.camera.position
     assert not np.allclose(moved, start)
     assert np.linalg.norm(moved - target) == pytest.approx(np.linalg.norm(start - target))
     assert moved[1] < start[1]  # dragged upwards: the scene turns over towards the camera, seen from lower
     orbited = frame(app)
     assert not np.array_equal(orbited, home)
-    app.on_scroll(win, 0, 2)
+    app.input.on_scroll(win, 0, 2)
     assert np.linalg.norm(app.scene.camera.position - target) == pytest.approx(
         0.81 * np.linalg.norm(start - target))
     assert not np.array_equal(frame(app), orbited)
@@ -301,38 +301,38 @@ def test_a_still_paused_view_is_not_rendered_again(open_app):
     app = open_app("pcf", size=(160, 90), panel=True)
     frame(app)  # ImGui sizes the steps' table on its first frame
     first = frame(app)
-    assert app.renders == 1
-    assert np.array_equal(frame(app), first) and app.renders == 1  # the last frame, shown again
+    assert app.sides.renders == 1
+    assert np.array_equal(frame(app), first) and app.sides.renders == 1  # the last frame, shown again
     assert app.still
-    assert run_for(app, 1.0) < 0.5 and app.renders == 1  # waits for input, not a busy loop
+    assert run_for(app, 1.0) < 0.5 and app.sides.renders == 1  # waits for input, not a busy loop
     # Nor is it presented again: after the frames that follow an input, the panel and the
     # view stay as they are on screen, and the idle window costs next to no CPU.
     presented = app.presents
-    assert run_for(app, 1.5) < 0.1 and app.presents == presented and app.renders == 1
+    assert run_for(app, 1.5) < 0.1 and app.presents == presented and app.sides.renders == 1
     glfw.set_window_should_close(app.display.window, False)
     press(app, glfw.KEY_K)  # a change renders once
     frame(app)
     frame(app)
-    assert app.renders == 2
-    app.on_scroll(app.display.window, 0, 1)
+    assert app.sides.renders == 2
+    app.input.on_scroll(app.display.window, 0, 1)
     frame(app)
-    assert app.renders == 3
+    assert app.sides.renders == 3
     press(app, glfw.KEY_SPACE)  # playing: every frame is new
     frame(app)
     frame(app)
-    assert app.renders == 5
+    assert app.sides.renders == 5
 
 
 def test_an_iconified_window_sleeps(open_app):
     app = open_app("pcf", size=(160, 90), paused=False)
     frame(app)
-    app.on_iconify(app.display.window, True)  # as glfw reports it (Xvfb has no window manager)
-    rendered = app.renders
-    assert run_for(app, 1.0) < 0.5 and app.renders == rendered
+    app.input.on_iconify(app.display.window, True)  # as glfw reports it (Xvfb has no window manager)
+    rendered = app.sides.renders
+    assert run_for(app, 1.0) < 0.5 and app.sides.renders == rendered
     glfw.set_window_should_close(app.display.window, False)
-    app.on_iconify(app.display.window, False)
+    app.input.on_iconify(app.display.window, False)
     frame(app)
-    assert app.renders == rendered + 1
+    assert app.sides.renders == rendered + 1
 
 
 def keys_during_the_frame(monkeypatch, app, *keys_pressed):
@@ -356,16 +356,16 @@ def test_a_key_stops_the_frame_in_progress(open_app, monkeypatch):
     app = open_app("env_shadows", size=(160, 90))
     keys_during_the_frame(monkeypatch, app, glfw.KEY_ESCAPE)
     app.step_once()
-    assert app.should_close and app.interrupted == 1 and app.renders == 0
+    assert app.should_close and app.sides.interrupted == 1 and app.sides.renders == 0
 
 
 def test_the_frame_after_an_interrupted_one_is_complete(open_app, monkeypatch):
     app = open_app("pcf")
     calls = keys_during_the_frame(monkeypatch, app, glfw.KEY_K)
     frame(app)
-    assert app.interrupted == 1 and app.renders == 0 and len(calls) == 2  # stopped at the first pass
+    assert app.sides.interrupted == 1 and app.sides.renders == 0 and len(calls) == 2  # stopped at the first pass
     after = frame(app)
-    assert app.session.knobs_of(app.session.step)["kernel"] == 9 and app.renders == 1
+    assert app.session.knobs_of(app.session.step)["kernel"] == 9 and app.sides.renders == 1
     press(app, glfw.KEY_K, glfw.MOD_SHIFT)
     frame(app)
     press(app, glfw.KEY_K)
@@ -419,11 +419,11 @@ def test_panel_lists_steps_notice_every_knob_and_the_timings(open_app):
         # every pass of the frame's graph, with its status (ran, cached, skipped); the split
         # of an environment step ran on the frame before and shows as cached now
         listed = {item.split(":")[1]: item.split(":")[2] for item in shown if item.startswith("pass:")}
-        assert {name for name, _, _ in app.graphs["left"]} <= set(listed)
+        assert {name for name, _, _ in app.sides.graphs["left"]} <= set(listed)
         assert set(listed.values()) <= {"ran", "cached", "skipped"}
-        assert all(listed[name] == "ran" for name in app.timings["left"].values if name != "split")
-        assert len(app.timings["left"].values) >= 3
-        lights = "lights:1" if "split" not in step.passes else f"lights:{app.light_counts['left']}"
+        assert all(listed[name] == "ran" for name in app.sides.timings["left"].values if name != "split")
+        assert len(app.sides.timings["left"].values) >= 3
+        lights = "lights:1" if "split" not in step.passes else f"lights:{app.sides.light_counts['left']}"
         assert f"clock:{app.gpu.timer.clock}" in shown and lights in shown
         assert {f"key:{k}" for k, _ in keys.KEYS} <= shown
         for name, knob in step.knobs.items():  # every tooltip says what the knob accepts
@@ -448,19 +448,19 @@ def test_plus_and_minus_scale_the_panel_for_the_back_row(open_app):
     width = app.panel.rect[2]
     press(app, glfw.KEY_EQUAL)
     frame(app)
-    assert app.ui_scale == 1.25 and imgui.get_style().font_scale_main == 1.25
+    assert app.layout.ui_scale == 1.25 and imgui.get_style().font_scale_main == 1.25
     assert app.panel.rect[2] == pytest.approx(1.25 * width)
     for _ in range(20):  # held: up to the largest scale, and no further
-        app.on_key(app.display.window, glfw.KEY_EQUAL, 0, glfw.REPEAT, 0)
+        app.input.on_key(app.display.window, glfw.KEY_EQUAL, 0, glfw.REPEAT, 0)
     frame(app)
-    assert app.ui_scale == 3.0 and app.panel.rect[2] == pytest.approx(3.0 * width)
-    assert app.x0 == 0 and app.left.size == (720, 400)  # no room beside it: over the view
+    assert app.layout.ui_scale == 3.0 and app.panel.rect[2] == pytest.approx(3.0 * width)
+    assert app.layout.x0 == 0 and app.left.size == (720, 400)  # no room beside it: over the view
     for _ in range(20):
         press(app, glfw.KEY_MINUS)
     frame(app)
-    assert app.ui_scale == 0.75 and app.panel.rect[2] == pytest.approx(0.75 * width)
+    assert app.layout.ui_scale == 0.75 and app.panel.rect[2] == pytest.approx(0.75 * width)
     x0 = round(0.75 * PANEL)
-    assert app.x0 == x0 and app.left.size == (720 - x0, 400)  # room beside it now
+    assert app.layout.x0 == x0 and app.left.size == (720 - x0, 400)  # room beside it now
 
 
 def test_the_view_stands_beside_the_panel_and_equals_the_headless_render(open_app):
@@ -469,14 +469,14 @@ def test_the_view_stands_beside_the_panel_and_equals_the_headless_render(open_ap
     alone = headless.render(Job.make("shadow_map", "default", view, TIME, env=ENV)).srgb8()
     app = open_app("shadow_map", size=size, panel=True)
     shown = frame(app)
-    assert app.x0 == PANEL and app.left.size == view
+    assert app.layout.x0 == PANEL and app.left.size == view
     assert within_tolerance(shown[:, PANEL:], alone), compare(shown[:, PANEL:], alone)
     press(app, glfw.KEY_C)  # the split view's halves and labels are those of the view
     frame(app)
-    assert app.view_in_window == (PANEL, view[0])
+    assert app.layout.view_in_window == (PANEL, view[0])
     press(app, glfw.KEY_C)
     press(app, glfw.KEY_H)  # hidden: the whole window is the view
-    assert frame(app).shape[:2] == (260, size[0]) and app.left.size == size and app.x0 == 0
+    assert frame(app).shape[:2] == (260, size[0]) and app.left.size == size and app.layout.x0 == 0
 
 
 def test_no_text_of_the_panel_is_clipped_at_1280x720(open_app):
@@ -488,7 +488,7 @@ def test_no_text_of_the_panel_is_clipped_at_1280x720(open_app):
     press(app, glfw.KEY_EQUAL)
     press(app, glfw.KEY_EQUAL)
     frame(app)
-    assert app.ui_scale == 1.5 and app.panel.clipped == []
+    assert app.layout.ui_scale == 1.5 and app.panel.clipped == []
 
 
 def test_the_panel_refits_when_the_window_is_resized(open_app):
@@ -498,7 +498,7 @@ def test_the_panel_refits_when_the_window_is_resized(open_app):
     glfw.set_window_size(app.display.window, 480, 300)
     for _ in range(50):
         frame(app)
-        if app.window_size == (480, 300):
+        if app.layout.window_size == (480, 300):
             break
     frame(app)
     assert app.panel.rect[3] == pytest.approx(300)
@@ -517,7 +517,7 @@ def test_a_step_change_scrolls_the_panel_to_the_step_s_notice(open_app):
                    check=True, timeout=10)
     frame(app)
     for _ in range(10):
-        app.on_scroll(win, 0, -10)
+        app.input.on_scroll(win, 0, -10)
         frame(app)
     assert app.panel.notice_y < 0  # the notice is above the panel's top
     press(app, glfw.KEY_3)
@@ -620,9 +620,9 @@ def test_a_broken_shader_keeps_the_window_and_the_last_good_program(open_app, gl
     assert np.array_equal(broken[below], good[below])
     assert f"banner:{app.shader_error}" in app.panel.shown
     assert (broken[2, :, 0] > 100).all() and (broken[2, :, 1:] < 60).all()  # red, edge to edge
-    app.title_at = 0.0
+    app.title.at = 0.0
     frame(app)
-    assert "SHADER ERROR" in app.title
+    assert "SHADER ERROR" in app.title.text
     press(app, glfw.KEY_H)
     frame(app)
     assert f"error:{app.shader_error}" in app.panel.shown

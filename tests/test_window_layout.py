@@ -6,7 +6,7 @@ own whose screen is 1920 x 1080."""
 import pytest
 
 from lesson_app.steps import all_steps
-from lesson_app.window.app import UI_SCALES, default_ui_scale
+from lesson_app.window.layout import UI_SCALES, default_ui_scale
 from window_harness import app_factory, frame, x_display
 
 STEPS = all_steps()
@@ -34,25 +34,25 @@ def test_the_default_scale_follows_the_monitor():
 
 def test_without_ui_scale_the_window_takes_the_monitor_s(open_app):
     app = open_app("shadow_map", size=(1920, 1080), ui_scale=None, panel=True)
-    assert app.display.monitor()[1] == 1080 and app.ui_scale == 1.5
+    assert app.display.monitor()[1] == 1080 and app.layout.ui_scale == 1.5
     frame(app)
     assert app.panel.rect[2] == pytest.approx(1.5 * 440)
     given = open_app("shadow_map", size=(640, 360), ui_scale=1.25)
-    assert given.ui_scale == 1.25
+    assert given.layout.ui_scale == 1.25
 
 
 @pytest.mark.parametrize("size, scales", [((1280, 720), (1.0, 1.25)), ((1920, 1080), (1.5,))])
 def test_no_panel_text_is_wider_than_the_panel(open_app, size, scales):
     # Previews throughout (the view's picture is not what is checked): quick even on step 6.
     app = open_app("shadow_map", size=size, ui_scale=scales[0], panel=True, quiet=1e9)
-    assert app.window_size == size
+    assert app.layout.window_size == size
     for scale in scales:
-        app.ui_scale = scale
+        app.layout.ui_scale = scale
         for split in (False, True):
             for step in STEPS:
                 app.choose_step(app.session.index_by_id(step.id))
                 app.session.split = split
-                app.moved()
+                app.scheduler.moved()
                 frame(app)
                 frame(app)  # ImGui fits the steps' table on the first frame of a layout
                 what = (size, scale, step.id, split)
@@ -64,7 +64,7 @@ def test_no_panel_text_is_wider_than_the_panel(open_app, size, scales):
 def test_the_check_sees_a_panel_too_narrow_for_its_text(open_app, monkeypatch):
     monkeypatch.setattr("lesson_app.window.panel.WIDTH", 220)
     app = open_app("filter_size", size=(1280, 720), panel=True, quiet=1e9)
-    app.moved()
+    app.scheduler.moved()
     frame(app)
     frame(app)
     assert app.panel.clipped and app.panel.overflow > 0

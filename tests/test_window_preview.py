@@ -14,7 +14,7 @@ from golden_images import compare, within_tolerance
 from lesson_app.headless import Job, shared_gpu
 from lesson_app.images import to_srgb8
 from lesson_app.renderer import Renderer
-from lesson_app.window.preview import DIVISORS, Cost, Level, Preview, candidates
+from lesson_app.window.preview import DIVISORS, FULL, Cost, Level, Preview, candidates
 from lesson_app.window.responsiveness import Recorder, drag
 from window_harness import ENV, frame, xdotool
 from window_harness import display, open_app  # noqa: F401 - the fixtures
@@ -29,8 +29,8 @@ def dragged(app, seconds: float):
     window rightly refines it, and those frames are not the drag's.)"""
     xdotool("version")  # there, or the test says why not
     rec = Recorder(app)
-    x0, w = app.view_in_window
-    thread = drag(glfw.get_x11_window(app.display.window), int(x0 + w / 3), app.window_size[1] // 2, seconds)
+    x0, w = app.layout.view_in_window
+    thread = drag(glfw.get_x11_window(app.display.window), int(x0 + w / 3), app.layout.window_size[1] // 2, seconds)
     start = moved = time.perf_counter()
     seen = app.scene.camera.position.copy()
     while thread.is_alive():
@@ -48,7 +48,7 @@ def test_a_drag_is_previewed_and_the_still_view_refined_to_the_full_picture(open
     assert not np.allclose(app.scene.camera.position, start)  # the drag turned the camera
     assert len(during) >= 4
     assert all(not level.full for _, level, _, _ in during)  # every frame of the drag a preview
-    assert all(size[0] * size[1] * 16 <= app.size[0] * app.size[1] for _, _, size, _ in during)
+    assert all(size[0] * size[1] * 16 <= app.layout.size[0] * app.layout.size[1] for _, _, size, _ in during)
     assert all(said.startswith("picture:preview 1/") for *_, said in during)  # and the panel says so
     gaps = [b[0] - a[0] for a, b in zip(during, during[1:])]
     # Still: one full frame, which takes several times a preview's turn (a ratio of two times
@@ -57,21 +57,21 @@ def test_a_drag_is_previewed_and_the_still_view_refined_to_the_full_picture(open
     # (The drag's motion may have ended before xdotool's thread: then the full frame came while
     # the thread ran.) Its time: from the frame before it, less the quiet the window waits first.
     rec.until(lambda: app.still)
-    assert app.level.full and app.left.size == app.size and app.left.light_limit is None
+    assert app.scheduler.level.full and app.left.size == app.layout.size and app.left.light_limit is None
     at = next(i for i, f in enumerate(rec.frames) if f[1].full and f[0] > during[-1][0])
-    refine = rec.frames[at][0] - rec.frames[at - 1][0] - app.quiet
+    refine = rec.frames[at][0] - rec.frames[at - 1][0] - app.scheduler.quiet
     # (Three times: step 6's stage map, its soft box cut in four, takes about a second for the
     # full frame and a quarter of one for a preview's turn here.)
     assert refine >= 3 * statistics.median(gaps), (refine, statistics.median(gaps))
     shown = frame(app)
-    assert "picture:full" in app.panel.shown and app.renders == len(rec.frames)  # not rendered again
+    assert "picture:full" in app.panel.shown and app.sides.renders == len(rec.frames)  # not rendered again
     if step == "filter_size":  # the refined picture is the full render of that camera and knobs
-        reference = Renderer(app.gpu, app.scene, app.session.step, app.session.knobs_of(app.session.step), app.size)
+        reference = Renderer(app.gpu, app.scene, app.session.step, app.session.knobs_of(app.session.step), app.layout.size)
         try:
             expected = to_srgb8(reference.render(app.session.clock.time()).read_target("display")[..., :3])
         finally:
             reference.release()
-        view = shown[:, app.x0:]
+        view = shown[:, app.layout.x0:]
         assert within_tolerance(view, expected), compare(view, expected)
 
 
@@ -79,13 +79,13 @@ def test_a_knob_moved_is_previewed_then_refined(open_app):
     app = open_app("filter_size", size=(640, 360), quiet=0.3)
     frame(app)
     full = app.left.size
-    assert app.level.full and app.renders == 1
+    assert app.scheduler.level.full and app.sides.renders == 1
     app.set_knob(app.session.step, "light_size", 2.0)
     frame(app)
-    assert not app.level.full and app.left.size != full  # the frame right after: a preview
+    assert not app.scheduler.level.full and app.left.size != full  # the frame right after: a preview
     time.sleep(0.35)
     frame(app)
-    assert app.level.full and app.left.size == full and app.still
+    assert app.scheduler.level.full and app.left.size == full and app.still
 
 
 def test_levels_fit_the_budget_and_follow_what_frames_took():
@@ -110,6 +110,48 @@ def test_levels_fit_the_budget_and_follow_what_frames_took():
     preview.costs["quick"] = Cost(screen=0.01, shading=0.01, shadows=0.001, lights=1)
     assert preview.choose(["quick"]).full
     assert preview.choose(["quick", "slow"]) != Level(1)  # the split view: both sides count
+
+
+def test_the_scheduler_previews_while_moving_and_stops_a_frame_input_made_stale():
+    """The level each frame renders at, and when input stops the frame in progress: a full
+    frame stops for any change, a preview only for a key; a frame during which input came is
+    drawn again."""
+    from types import SimpleNamespace
+
+    from lesson_app import resources
+    from lesson_app.steps import read_steps
+    from lesson_app.window.scheduler import Scheduler
+    from lesson_app.window.session import Session
+
+    steps = read_steps(resources.steps_dir())
+    session = Session(steps, steps[0], paused=True)
+    clock = [100.0]
+    camera = SimpleNamespace(position=np.zeros(3))
+    scheduler = Scheduler(session, camera, quiet=0.25, now=lambda: clock[0])
+    size = (64, 36)
+    assert scheduler.choose() == FULL and not scheduler.still(size)  # nothing drawn yet
+    scheduler.begin(FULL)
+    scheduler.finished(scheduler.state(0.0, size), done=True)
+    assert scheduler.still(size) and scheduler.choose() == FULL
+    scheduler.begin(FULL)  # a full frame: the camera moving makes it stale
+    camera.position = np.ones(3)
+    scheduler.moved()
+    assert scheduler.stale and not scheduler.still(size)
+    scheduler.finished(scheduler.state(0.0, size), done=True)
+    assert scheduler.drawn is None  # input during the frame: drawn again
+    level = scheduler.choose()  # moving: a preview (nothing known yet: the coarsest)
+    assert level == Level(DIVISORS[-1], 1)
+    scheduler.begin(level)  # a preview runs on while the camera moves, and stops for a key
+    scheduler.moved()
+    assert not scheduler.stale
+    scheduler.keyed()
+    assert scheduler.stale
+    scheduler.begin(level)
+    scheduler.finished(scheduler.state(0.0, size, level), done=True)
+    assert scheduler.level == level and scheduler.stopping(size) and not scheduler.still(size)
+    assert scheduler.quiet_left() == pytest.approx(0.25)
+    clock[0] += 0.3  # still for longer than `quiet`: the full picture
+    assert scheduler.choose() == FULL and not scheduler.stopping(size) and scheduler.quiet_left() == 0.0
 
 
 def test_the_light_budget_keeps_the_brightest_and_their_sum():
@@ -202,4 +244,4 @@ def test_the_window_plays_step_2_at_a_readable_preview(open_app):
         frame(app)
         sizes.append(tuple(app.left.size))
     assert not app.session.clock.paused
-    assert all(w * PLAYING_DIVISOR >= app.size[0] and h * PLAYING_DIVISOR >= app.size[1] for w, h in sizes), sizes
+    assert all(w * PLAYING_DIVISOR >= app.layout.size[0] and h * PLAYING_DIVISOR >= app.layout.size[1] for w, h in sizes), sizes

@@ -111,14 +111,14 @@ def test_a_step_file_edited_while_the_window_runs_takes_effect(open_app, steps_c
     # A bad edit: the last good steps stay, the error is one line in the banner and the title.
     path.write_text(edited.replace("default = 3\n", 'default = "three"\n', 1))
     still = frame(app)
-    assert app.step_error and "02_pcf.toml" in app.step_error and "\n" not in app.step_error
-    assert f"banner:{app.step_error}" in app.panel.shown
+    assert app.reloader.step_error and "02_pcf.toml" in app.reloader.step_error and "\n" not in app.reloader.step_error
+    assert f"banner:{app.reloader.step_error}" in app.panel.shown
     assert s.step.knobs["kernel"].default == 3 and not app.should_close
     assert np.array_equal(still[below], frame(app)[below])
-    app.title_at = 0.0
+    app.title.at = 0.0
     frame(app)
-    assert "STEP FILE ERROR" in app.title
+    assert "STEP FILE ERROR" in app.title.text
     path.write_text(source)  # fixed: the error goes, the step is as shipped again
     frame(app)
-    assert app.step_error is None and s.knobs_of(s.step)["kernel"] == 7
+    assert app.reloader.step_error is None and s.knobs_of(s.step)["kernel"] == 7
     assert np.array_equal(frame(app)[below], seven[below])

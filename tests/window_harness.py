@@ -123,8 +123,8 @@ def open_app(display):
 
 def press(app, key, mods=0):
     """A key through the window's own glfw callback, as a key press arrives."""
-    app.on_key(app.display.window, key, 0, glfw.PRESS, mods)
-    app.on_key(app.display.window, key, 0, glfw.RELEASE, mods)
+    app.input.on_key(app.display.window, key, 0, glfw.PRESS, mods)
+    app.input.on_key(app.display.window, key, 0, glfw.RELEASE, mods)
 
 
 def go_to_step(app, number: int) -> None:

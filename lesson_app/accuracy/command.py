@@ -5,20 +5,30 @@ The input (folder, scenes, steps, maps) is checked before the first frame."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 HELP = "every step's shadows against the ray-cast truth on the hard scenes: table.md, results.json, pictures"
 
-QUICK = ((96, 72), 32)  # size and rays per pixel for CI: all scenes in about a minute on 2 cores
-FULL = ((192, 144), 128)
+
+
+@dataclass(frozen=True)
+class Preset:
+    size: tuple[int, int]
+    samples: int  # truth rays per pixel and light
+
+
+QUICK = Preset((96, 72), 32)  # for CI: all scenes in about a minute on 2 cores
+FULL = Preset((192, 144), 128)
 
 
 def add_arguments(parser) -> None:
     from lesson_app.inputs import SAMPLES, SIZE, TIME
 
     parser.add_argument("--out", required=True, help="folder for table.md, results.json and the pictures")
-    parser.add_argument("--size", type=SIZE.parse, help=f"WIDTHxHEIGHT (default {FULL[0][0]}x{FULL[0][1]}, "
-                                       f"--quick {QUICK[0][0]}x{QUICK[0][1]})")
+    parser.add_argument("--size", type=SIZE.parse, help=f"WIDTHxHEIGHT (default {FULL.size[0]}x{FULL.size[1]}, "
+                                       f"--quick {QUICK.size[0]}x{QUICK.size[1]})")
     parser.add_argument("--samples", type=SAMPLES.parse,
-                        help=f"truth rays per pixel and light (default {FULL[1]}, --quick {QUICK[1]})")
+                        help=f"truth rays per pixel and light (default {FULL.samples}, --quick {QUICK.samples})")
     parser.add_argument("--scenes", help="comma-separated scenes (built-in names or .toml files; "
                                          "default: every hard scene)")
     parser.add_argument("--steps", help="comma-separated steps (ids or numbers; default every step "
@@ -51,21 +61,18 @@ def run(args) -> dict:
     from dataclasses import replace
     from pathlib import Path
 
-
     from lesson_app import headless, images
     from lesson_app.accuracy import cases as case_table
     from lesson_app.accuracy import measure, metrics, pictures, report, temporal
-    from lesson_app.bench.report import check_folder
-    from lesson_app.bench.report import machine, write_files
+    from lesson_app.bench.measuring_run import MeasuringRun
+    from lesson_app.bench.report import write_files
     from lesson_app.errors import LessonError
     from lesson_app.progress import Progress
     from lesson_app.steps import get_step
 
-    started = time.perf_counter()
-    folder = check_folder(args.out)
-    size, samples = QUICK if args.quick else FULL
-    if args.size:
-        size = headless.parse_size(args.size)
+    measuring = MeasuringRun(args, QUICK, FULL)
+    folder = measuring.folder
+    size, samples = measuring.config.size, measuring.config.samples
     if args.samples is not None:
         samples = args.samples
     if not 1 <= samples <= 65536:
@@ -88,8 +95,7 @@ def run(args) -> dict:
                 for env in case_table.map_cases(get_step(step), case_table.scene_info(name)):
                     jobs[name, f"{step}@{env}"] = measure.make_job(scenes[name], step, replace(config, env=env))
 
-    gpu = headless.shared_gpu()
-    about = machine(gpu)
+    gpu = measuring.open_gpu()
     truths = measure.Truths(gpu, samples)
     folder.mkdir(parents=True, exist_ok=True)
     results = []
@@ -143,10 +149,10 @@ def run(args) -> dict:
     meta = {"size": list(size), "samples": samples,
             "environment_directions": max(samples, measure.ENV_DIRECTIONS), "time": config.time, "env": config.env,
             "quick": bool(args.quick), "scenes": scene_names, "steps": step_ids,
-            "machine": about, "seconds": time.perf_counter() - started,
+            "machine": measuring.machine, "seconds": time.perf_counter() - measuring.started,
             "thresholds": {"umbra": metrics.UMBRA, "leak_v": metrics.LEAK_V, "lit_v": metrics.LIT_V}}
-    write_files(folder, {"table.md": report.markdown(meta, results, swimming),
-                         "results.json": report.results_json(meta, results, swimming)})
+    measuring.write({"table.md": report.markdown(meta, results, swimming),
+               "results.json": report.results_json(meta, results, swimming)})
     if args.write_bounds:
         import json
 

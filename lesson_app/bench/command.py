@@ -56,33 +56,28 @@ def run(args) -> dict:
         import importlib
 
         return importlib.import_module(SUCCESSOR_GROUPS[args.only]).run(args)
-    import dataclasses
     import os
     import sys
-    import time
 
     from tqdm import tqdm
 
     from lesson_app import headless
     from lesson_app.bench import (analysis, comparisons, measure, methods, plots, report,
                                   report_comparisons, sweeps)
+    from lesson_app.bench.measuring_run import MeasuringRun
     from lesson_app.lights.envmap import load_env
     from lesson_app.resources import display_path
 
-    started = time.perf_counter()
-    folder = report.check_folder(args.out)
+    measuring = MeasuringRun(args, sweeps.QUICK, sweeps.FULL)
+    folder, config = measuring.folder, measuring.config
     group = check_group(getattr(args, "only", None))
-    config = sweeps.QUICK if args.quick else sweeps.FULL
-    if args.size:
-        config = dataclasses.replace(config, size=headless.parse_size(args.size))
     # The scene and the map, read and checked now (bad input costs no rendering).
     env_job = headless.Job.make("env_shadows", args.scene, config.size, config.time, env=args.env)
     headless.Job.make("filter_size", args.scene, config.size, config.time)
     env_light = sweeps.environment_light(env_job.scene)
     env = load_env(env_light.map, sanitize=env_light.sanitize)
     plan = sweeps.only(sweeps.build(config, env), group)
-    gpu = headless.shared_gpu()
-    about = report.machine(gpu)  # at the start: the date and load the run began with
+    gpu = measuring.open_gpu()
     load = report.LoadSampler()
 
     static_jobs = [headless.Job.make(step, "contact", config.size, config.time,
@@ -142,7 +137,7 @@ def run(args) -> dict:
         (f" --scene {args.scene}" if args.scene != "default" else "") + \
         (f" --env {args.env}" if args.env else "") + (f" --size {args.size}" if args.size else "") + \
         f" --out {args.out}"
-    meta = {"command": command, "quick": bool(args.quick), "only": group, "machine": about,
+    meta = {"command": command, "quick": bool(args.quick), "only": group, "machine": measuring.machine,
             "load_average_end": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
             "load_samples": load.samples, "provenance": report.provenance(),
             "repeats": config.repeats,
@@ -158,7 +153,7 @@ def run(args) -> dict:
     plots.scaling(rows, folder / "scaling.png", args.quick, subtitle)
     comparison = comparisons.compute(rows)
     crops = report_comparisons.save_crops(folder, rows, kept, truths, comparison)
-    meta["seconds"] = round(time.perf_counter() - started, 1)
+    meta["seconds"] = measuring.seconds()
     report.write_files(folder, {
         "results.csv": report.csv_text(rows),
         "results.json": report.results_json(meta, rows, ratios, targets, static, plan.skipped,

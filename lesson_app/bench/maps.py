@@ -88,27 +88,22 @@ def _prepare(name: str) -> dict:
 
 
 def run(args) -> dict:
-    import dataclasses
     import json
 
     from lesson_app import headless
     from lesson_app.accuracy import metrics
     from lesson_app.bench.measure import time_jobs
-    from lesson_app.bench.report import check_folder, machine, write_files
+    from lesson_app.bench.measuring_run import MeasuringRun
     from lesson_app.reference.truth import reference
-    from lesson_app.resources import display_path
 
-    started = time.perf_counter()
-    folder = check_folder(args.out)
-    config = QUICK if args.quick else FULL
-    config = dataclasses.replace(config, size=headless.parse_size(args.size)) if args.size else config
+    measuring = MeasuringRun(args, QUICK, FULL)
+    config = measuring.config
     names = maps(args.env if args.env != BUILTIN else None)
     scenes = config.scenes if args.scene == "default" else (args.scene,)
     timed = [headless.Job.make("env_shadows", "default", config.size, 0.0, [], env=n) for n in names]
     compared = {(n, s): headless.Job.make("env_shadows", s, config.accuracy_size, 0.0, [], env=n)
                 for n in names for s in scenes}  # every input checked before a frame
-    gpu = headless.shared_gpu()
-    about = machine(gpu)
+    gpu = measuring.open_gpu()
     rows = [_prepare(n) for n in names]
     for row, t in zip(rows, time_jobs(timed, gpu, config.frames, config.warmup, repeats=config.repeats)):
         lo, hi = t.spread
@@ -125,17 +120,14 @@ def run(args) -> dict:
               f"frame {row['frame_ms']:7.1f} ms ({row['to_builtin']:.1f}x)  "
               + "  ".join(f"{s}: {row[s]['shadow_rmse']:.3f}" for s in scenes), flush=True)
     alone = getattr(args, "only", None) == "maps"  # else a part of the whole bench's run
-    command = ("lesson-app bench" + (" --only maps" if alone else "") + (" --quick" if args.quick else "")
-               + (f" --env {args.env}" if args.env != BUILTIN else "")
-               + (f" --scene {args.scene}" if args.scene != "default" else "")
-               + (f" --size {args.size}" if args.size else "") + f" --out {args.out}")
-    meta = {"command": command, "machine": about, "size": list(config.size),
+    command = measuring.command("lesson-app bench" + (" --only maps" if alone else ""), "quick", "env", "scene", "size")
+    meta = {"command": command, "machine": measuring.machine, "size": list(config.size),
             "accuracy_size": list(config.accuracy_size), "frames": config.frames, "warmup": config.warmup,
             "repeats": config.repeats, "samples": config.samples, "scenes": list(scenes),
-            "seconds": round(time.perf_counter() - started, 1)}
-    write_files(folder, {"maps.json": json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n",
-                         "maps.md": markdown(meta, rows)})
-    print(f"wrote maps.json and maps.md to {display_path(Path(folder))} ({meta['seconds']:.0f} s)")
+            "seconds": measuring.seconds()}
+    measuring.write({"maps.json": json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n",
+               "maps.md": markdown(meta, rows)})
+    measuring.say_written(["maps.json", "maps.md"], meta["seconds"])
     return {"meta": meta, "rows": rows}
 
 

@@ -78,6 +78,24 @@ def time_jobs(jobs: list, gpu, frames: int, warmup: int, tick=None, repeats: int
             r.release()
 
 
+# The passes a shadow method owns; the G-buffer and the composition are every method's alike.
+SHADOW_KINDS = ("depth", "basis", "filter", "visibility")
+
+
+def shadow_pass_times(jobs: list, gpu, frames: int, warmup: int, repeats: int) -> list[dict]:
+    """Per job, as the comparison groups (bench/successors.py, bench/soft.py) report it: the
+    median per-pass ms (by kind), their sum over the shadow passes (the median of the repeats,
+    and its range over them), and the frame's wall time; the jobs' frames in turns (time_jobs)."""
+    out = []
+    for t in time_jobs(jobs, gpu, frames, warmup, repeats=repeats):
+        lo, hi = t.spread
+        shadow = sum(t.pass_ms.get(k, 0.0) for k in SHADOW_KINDS)
+        shared = t.gpu_ms - shadow  # the G-buffer and composition, as the median frame's
+        out.append({"pass_ms": t.pass_ms, "shadow_ms": shadow,
+                    "shadow_ms_lo": lo - shared, "shadow_ms_hi": hi - shared, "frame_ms": t.wall_ms})
+    return out
+
+
 def time_job(job: Job, gpu, frames: int, warmup: int) -> Timing:
     return time_jobs([job], gpu, frames, warmup)[0]
 

@@ -3,14 +3,13 @@ PCSS (step 11, a few sample counts) and moment soft shadows (step 12), on the ac
 area-light scenes. For each method: the bytes per shadow-map texel it keeps (the depth map, its
 basis images as declared in [basis], and their summed-area table), the per-pass times of the
 timing layer (gpu/timing.py: on llvmpipe the wall clock around glFinish, per pass; medians over
-the measured frames after warm-up, the methods' frames in turns, as bench/successors.py does),
-and the shadow-region RMSE and umbra leak against the ray-cast truth of the area light
-(lesson_app/accuracy/metrics.py). Writes soft.json and soft.md. (What step 12's summed-area
+the measured frames after warm-up, the methods' frames in turns, as the successors group times
+them: bench/measure.shadow_pass_times), and the shadow-region RMSE and umbra leak against the
+ray-cast truth of the area light (lesson_app/accuracy/metrics.py). Writes soft.json and soft.md. (What step 12's summed-area
 table costs in precision is measured by tests/test_soft_successors.py, against exact moments.)"""
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 METHODS = (
@@ -53,28 +52,22 @@ def bytes_per_texel(job) -> dict:
 
 def run(args) -> dict:
     """Measure every method on every scene and write the files; returns what soft.json holds."""
-    import dataclasses
     import json
-    from pathlib import Path
 
     from lesson_app import headless
     from lesson_app.bench import successors
-    from lesson_app.bench.report import check_folder
-    from lesson_app.bench.report import machine, write_files
-    from lesson_app.resources import display_path
+    from lesson_app.bench.measure import shadow_pass_times
+    from lesson_app.bench.measuring_run import MeasuringRun
 
-    started = time.perf_counter()
-    folder = check_folder(args.out)
-    config = QUICK if args.quick else FULL
-    config = dataclasses.replace(config, size=headless.parse_size(args.size)) if args.size else config
+    measuring = MeasuringRun(args, QUICK, FULL)
+    config = measuring.config
     scenes = config.scenes if args.scene == "default" else (args.scene,)
     jobs = {s: [headless.Job.make(step, s, config.size, 0.0, list(extra)) for _, step, extra in METHODS]
             for s in scenes}  # every input checked before a frame
-    gpu = headless.shared_gpu()
-    about = machine(gpu)
+    gpu = measuring.open_gpu()
     # The successors group's timing (frames in turns) and figures (one shared region beside
     # each method's own), so that the two groups' tables measure alike.
-    timings = successors.time_steps(jobs[scenes[0]], gpu, config)
+    timings = shadow_pass_times(jobs[scenes[0]], gpu, config.frames, config.warmup, config.repeats)
     figures, truths = {}, {}
     for scene in scenes:
         vs = [successors.visibility(job, gpu, config.samples, truths)[0] for job in jobs[scene]]
@@ -89,19 +82,16 @@ def run(args) -> dict:
               f"{row['pass_ms'].get('visibility', 0.0):7.1f} ms  shadow passes {row['shadow_ms']:7.1f} ms  "
               + "  ".join(f"{s}: shadow RMSE {row[s]['shadow_rmse']:.3f} leak {100 * (row[s]['leak'] or 0):.1f} %"
                           for s in scenes), flush=True)
-    command = ("lesson-app bench --only soft" + (" --quick" if args.quick else "")
-               + (f" --scene {args.scene}" if args.scene != "default" else "")
-               + (f" --size {args.size}" if args.size else "") + f" --out {args.out}")
-    meta = {"command": command, "machine": about, "size": list(config.size), "frames": config.frames,
+    meta = {"command": measuring.command("lesson-app bench --only soft", "quick", "scene", "size"),
+            "machine": measuring.machine, "size": list(config.size), "frames": config.frames,
             "warmup": config.warmup, "samples": config.samples, "scenes": list(scenes),
-            "timed_on": scenes[0], "seconds": round(time.perf_counter() - started, 1)}
-    folder.mkdir(parents=True, exist_ok=True)
-    write_files(folder, {"soft.json": json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n",
-                         "soft.md": markdown(meta, rows)})
-    successors.plot(rows, list(scenes), folder / "soft.png", f"{about['renderer']}, timed on {scenes[0]}",
-                     title="Step 4 against PCSS and moment soft shadows, one area light",
-                     bytes_of=lambda row: row["bytes_per_texel"]["total"])
-    print(f"wrote soft.json, soft.md and soft.png to {display_path(Path(folder))} ({meta['seconds']:.0f} s)")
+            "timed_on": scenes[0], "seconds": measuring.seconds()}
+    measuring.write({"soft.json": json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n",
+               "soft.md": markdown(meta, rows)})
+    successors.plot(rows, list(scenes), measuring.folder / "soft.png", f"{measuring.machine['renderer']}, timed on {scenes[0]}",
+                    title="Step 4 against PCSS and moment soft shadows, one area light",
+                    bytes_of=lambda row: row["bytes_per_texel"]["total"])
+    measuring.say_written(["soft.json", "soft.md", "soft.png"], meta["seconds"])
     return {"meta": meta, "rows": rows}
 
 

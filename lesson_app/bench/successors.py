@@ -12,7 +12,6 @@ successors.png."""
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 # The methods, as steps and knob settings: every one filters with the same 5 x 5 Gaussian blur
@@ -70,22 +69,6 @@ def bytes_per_texel(job) -> int:
     return job.step.basis_layout(job.knobs).bytes_per_texel if job.step.basis else DEPTH_BYTES
 
 
-def time_steps(jobs, gpu, config: Config) -> list[dict]:
-    """Per method: the median per-pass ms (the passes' own timings, by kind), their sum over the
-    shadow passes (the median of the repeats, and its range over them), and the frame's wall
-    time; the frames of all methods in turns (bench/measure.time_jobs)."""
-    from lesson_app.bench.measure import time_jobs
-
-    out = []
-    for t in time_jobs(jobs, gpu, config.frames, config.warmup, repeats=config.repeats):
-        lo, hi = t.spread
-        shadow = sum(t.pass_ms.get(k, 0.0) for k in ("depth", "basis", "filter", "visibility"))
-        shared = t.gpu_ms - shadow  # the G-buffer and composition, as the median frame's
-        out.append({"pass_ms": t.pass_ms, "shadow_ms": shadow,
-                    "shadow_ms_lo": lo - shared, "shadow_ms_hi": hi - shared, "frame_ms": t.wall_ms})
-    return out
-
-
 def visibility(job, gpu, samples: int, truths: dict):
     """The method's V and the scene's truth (ray cast once per scene)."""
     from lesson_app import headless
@@ -133,24 +116,16 @@ def best_at_equal(rows: list[dict], key: str, scene_key: str, tolerance: float =
 
 def run(args) -> dict:
     import json
-    from pathlib import Path
 
-    from lesson_app import headless
-    from lesson_app.bench.report import check_folder
-    from lesson_app.bench.report import machine
-    from lesson_app.resources import display_path
+    from lesson_app.bench.measure import shadow_pass_times
+    from lesson_app.bench.measuring_run import MeasuringRun
 
-    started = time.perf_counter()
-    folder = check_folder(args.out)
-    config = QUICK if args.quick else FULL
-    if args.size:
-        config = Config(headless.parse_size(args.size), config.map_size, config.frames,
-                        config.warmup, config.samples)
+    measuring = MeasuringRun(args, QUICK, FULL)
+    config = measuring.config
     scenes = [args.scene, SECOND_SCENE] if args.scene != SECOND_SCENE else [args.scene]
     jobs = {scene: _jobs(scene, config) for scene in scenes}  # every input checked before a frame
-    gpu = headless.shared_gpu()
-    about = machine(gpu)
-    timings = time_steps(jobs[scenes[0]], gpu, config)
+    gpu = measuring.open_gpu()
+    timings = shadow_pass_times(jobs[scenes[0]], gpu, config.frames, config.warmup, config.repeats)
     truths: dict = {}
     figures = {}
     for scene in scenes:
@@ -167,28 +142,25 @@ def run(args) -> dict:
         print(f"{name:16s} {row['bytes_per_texel']:4d} B/texel  shadow passes {row['shadow_ms']:7.1f} ms  "
               + "  ".join(f"{s}: RMSE {row[s]['rmse']:.4f} leak {100 * row[s]['leak']:.1f} %"
                           for s in scenes), flush=True)
-    meta = {"command": "lesson-app bench --only successors" + (" --quick" if args.quick else "")
-                       + (f" --scene {args.scene}" if args.scene != "default" else "") + f" --out {args.out}",
-            "machine": about, "size": list(config.size), "map_size": config.map_size,
+    meta = {"command": measuring.command("lesson-app bench --only successors", "quick", "scene"),
+            "machine": measuring.machine, "size": list(config.size), "map_size": config.map_size,
             "frames": config.frames, "warmup": config.warmup, "samples": config.samples,
             "filter": list(FILTER), "scenes": scenes, "paper": PAPER}
     tables = {"equal_bytes": best_at_equal(rows, "bytes_per_texel", scenes[0]),
               "equal_time": best_at_equal(rows, "shadow_ms", scenes[0], tolerance=0.1)}
-    meta["seconds"] = round(time.perf_counter() - started, 1)
-    folder.mkdir(parents=True, exist_ok=True)
-    plot(rows, scenes, folder / "successors.png", f"{about['renderer']}, map {config.map_size}^2")
-    from lesson_app.bench.report import write_files
-
-    write_files(folder, {"successors.json": json.dumps({"meta": meta, "rows": rows, **tables}, indent=1) + "\n",
-                         "successors.md": markdown(meta, rows, tables)})
-    print(f"wrote successors.json, successors.md and successors.png to {display_path(Path(folder))} "
-          f"({meta['seconds']:.0f} s)")
+    meta["seconds"] = measuring.seconds()
+    measuring.write({"successors.json": json.dumps({"meta": meta, "rows": rows, **tables}, indent=1) + "\n",
+               "successors.md": markdown(meta, rows, tables)})
+    plot(rows, scenes, measuring.folder / "successors.png", f"{measuring.machine['renderer']}, map {config.map_size}^2")
+    measuring.say_written(["successors.json", "successors.md", "successors.png"], meta["seconds"])
     return {"meta": meta, "rows": rows, **tables}
 
 
 def markdown(meta: dict, rows: list, tables: dict) -> str:
+    from lesson_app.bench.measure import SHADOW_KINDS
+
     scenes = meta["scenes"]
-    kinds = [k for k in ("depth", "basis", "filter", "visibility") if any(k in r["pass_ms"] for r in rows)]
+    kinds = [k for k in SHADOW_KINDS if any(k in r["pass_ms"] for r in rows)]
     lines = [f"Made by `{meta['command']}` on {meta['machine']['renderer']} "
              f"({meta['machine']['cpu_count']} CPUs, load {meta['machine']['load_average']}), "
              f"{meta['machine']['date']}: frame {meta['size'][0]}x{meta['size'][1]}, map "

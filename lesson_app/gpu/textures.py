@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+from dataclasses import dataclass, replace
 
 import moderngl
 
@@ -66,6 +67,50 @@ def _spec_of(obj) -> tuple:
     return ("tex", size[:2], obj.components, obj.dtype, False, size[2] if len(size) == 3 else 0)
 
 
+# The size expressions a target may declare besides a (width, height): the frame's size, or a
+# square whose side is a knob's value for the pass's light ("shadow_map_size").
+FRAME = "frame"
+KINDS = ("texture", "depth", "depth_texture", "buffer")
+
+
+@dataclass(frozen=True)
+class Target:
+    """A texture (or storage buffer) a pass draws into, as the pass declares it before it runs
+    (as Falcor's RenderPass::reflect): the graph sizes it and takes it from the pool, so that a
+    frame's plan shows every target's size and format. `size`: FRAME, a knob's name (a square of
+    that side), or (width, height); `divisor`: the size divided (rounded up), a reduced-resolution
+    target; `per_light`: named with the pass's slot (each light's own, kept across frames).
+    A depth renderbuffer, a depth texture or a buffer says so in `kind`; a buffer holds
+    width x height x layers texels of `components` x `dtype`."""
+
+    name: str
+    size: object = FRAME
+    components: int = 4
+    dtype: str = "f4"
+    layers: int = 0
+    kind: str = "texture"
+    per_light: bool = False
+    divisor: int = 1
+
+    def sized(self, size: tuple[int, int]) -> "Target":
+        """This target at the (width, height) its size expression came to."""
+        d = self.divisor
+        return replace(self, size=(-(-int(size[0]) // d), -(-int(size[1]) // d)), divisor=1)
+
+    @property
+    def nbytes(self) -> int:
+        w, h = self.size
+        if self.kind in ("depth", "depth_texture"):
+            return w * h * 4
+        return w * h * max(self.layers, 1) * self.components * _BYTES[self.dtype]
+
+    def describe(self) -> str:
+        w, h = self.size
+        shape = f"{w}x{h}" + (f"x{self.layers}" if self.layers else "")
+        fmt = "depth" if self.kind in ("depth", "depth_texture") else f"{self.components}x{self.dtype}"
+        return f"{shape} {fmt}" + ("" if self.kind in ("texture", "depth") else f" ({self.kind})")
+
+
 class TexturePool:
     def __init__(self, ctx: moderngl.Context):
         self.ctx = ctx
@@ -106,6 +151,16 @@ class TexturePool:
     def buffer(self, name: str, nbytes: int) -> moderngl.Buffer:
         """A storage buffer of `nbytes` (a compute pass's work space), pooled as the textures."""
         return self._pooled(name, ("buf", int(nbytes)), lambda: self.ctx.buffer(reserve=int(nbytes)))
+
+    def allocate(self, name: str, target: Target):
+        """The pooled object a sized Target declares, under `name`."""
+        if target.kind == "depth":
+            return self.depth(name, target.size)
+        if target.kind == "depth_texture":
+            return self.depth_texture(name, target.size)
+        if target.kind == "buffer":
+            return self.buffer(name, target.nbytes)
+        return self.texture(name, target.size, target.components, target.dtype, layers=target.layers)
 
     def _pooled(self, name: str, spec: tuple, make):
         """The name's object if it has `spec`, else one of `spec` kept aside, else a new one."""

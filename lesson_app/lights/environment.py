@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from lesson_app.lights.envmap import load_env
+from lesson_app.lights.light_groups import LightGroups, group
 from lesson_app.lights.types import DirectionalLight, EnvironmentLight
 
 # A small bright spot and a soft box: sharp and broad soft shadows in one picture (skies.py).
@@ -19,12 +20,24 @@ DEFAULT_ENVIRONMENT = EnvironmentLight(color=np.ones(3), intensity=1.0, map=DEFA
 
 
 class EnvironmentCache:
-    """Maps by (name, sanitize), uploaded cube textures by map; the split lives in split.py's
-    own cache, keyed by (map, threshold, splitter)."""
+    """Maps by (name, sanitize), uploaded cube textures by map, the last split's groups; the
+    split lives in split.py's own cache, keyed by (map, threshold, splitter)."""
 
     def __init__(self):
         self._maps: dict = {}
         self._textures: dict = {}
+        self._groups = None  # (split, knob values, its LightGroups): grouped once per split
+
+    def groups(self, split, env, values: dict) -> LightGroups:
+        """The split's lights sized by what they buy where the step has the knobs
+        (lights/light_groups.py: `rest_share` and its kin merge the dim ones, `cut_error` cuts
+        the wide bright ones), else every light of the split on its own."""
+        key = (float(values.get("rest_share", 0.0)), int(values.get("max_lights", len(split.lights))),
+               float(values.get("merge_error", 0.0)), float(values.get("cut_error", 0.0)))
+        kept = self._groups
+        if kept is None or kept[0] is not split or kept[1] != key:  # once per split and knobs
+            kept = self._groups = (split, key, group(split, *key, env=env))
+        return kept[2]
 
     def load(self, name: str, sanitize: bool = False):
         key = (name, sanitize)

@@ -215,3 +215,21 @@ def fit(light, boxes, camera: np.ndarray | None = None) -> LightFrustum:
     if isinstance(boxes, np.ndarray):
         boxes = [Box(box_corners(boxes), True)]
     return light.fit(boxes, camera)
+
+
+def casters_in_frustum(instances, frustum) -> list:
+    """The shadow casters whose world bounding box meets the light's frustum (clip-space test
+    on the box's corners: culled when all eight lie beyond one clip plane)."""
+    out = []
+    vp = frustum.view_proj
+    for obj, mesh, world in instances:
+        if not obj.casts_shadows:
+            continue
+        b = mesh.bounds
+        corners = np.array([[x, y, z, 1.0] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]])
+        c = corners @ world @ vp
+        w = c[:, 3:4]
+        outside = (c[:, :3] < -np.abs(w)).all(0) | (c[:, :3] > np.abs(w)).all(0)
+        if not outside.any():
+            out.append((obj, mesh, world))
+    return out

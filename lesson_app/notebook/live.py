@@ -6,7 +6,6 @@ The widgets (view.py) only turn clicks into calls here, so the tests drive this 
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import time
 
@@ -18,7 +17,7 @@ from lesson_app.errors import LessonError, near_miss
 from lesson_app.renderer import Renderer
 from lesson_app.scene.format import load_scene, with_environment
 from lesson_app.steps import get_step
-from lesson_app.window.camera import Orbit
+from lesson_app.window.camera import Orbit, own_camera
 from lesson_app.window.preview import FULL, Level, Preview
 
 DEFAULT_SIZE = "480x270"
@@ -28,14 +27,6 @@ def default_size() -> tuple[int, int]:
     """480 x 270, or LESSON_APP_NOTEBOOK_SIZE (`WxH`): the tests run every notebook at 160 x 90,
     and a student on a slow laptop can do the same without editing a notebook."""
     return headless.parse_size(os.environ.get("LESSON_APP_NOTEBOOK_SIZE") or DEFAULT_SIZE)
-
-
-def _own_camera(scene):
-    """The scene with a camera of its own for the orbit to move (the loaded scene is cached and
-    shared by every other render of the process)."""
-    cam = scene.camera
-    return dataclasses.replace(scene, camera=dataclasses.replace(
-        cam, position=cam.position.copy(), target=cam.target.copy(), up=cam.up.copy()))
 
 
 # A preview's frame while the mouse moves: five frames a second, what a drag in a browser needs
@@ -69,7 +60,7 @@ class Live:
             the_scene = with_environment(the_scene, env)
         if any("split" in s.passes for s in self.steps):
             headless.check_environment(the_scene)
-        self.scene = _own_camera(the_scene)
+        self.scene = own_camera(the_scene)
         self.orbit = Orbit(self.scene.camera)
         self.size = headless.parse_size(size if size is not None else default_size())
         self.time = float(time)

@@ -49,6 +49,12 @@ class Pass:
     knobs_read: tuple[str, ...] = ()
     # The light a per-light pass draws for (its shadow map, its shading); not part of equality.
     light: object = field(default=None, compare=False, repr=False)
+    # What the graph signed the pass's outputs with this frame (a cached kind's; lesson_app/graph.py).
+    signature: str = field(default="", compare=False, repr=False)
+    # Its declared targets (targets()), by name, as the graph took them from the pool to run it.
+    allocated: dict = field(default_factory=dict, compare=False, repr=False)
+    # What a pass that ran says of its output this frame (the split: its lights), shown as its reason.
+    note: str = field(default="", compare=False, repr=False)
 
     def __post_init__(self):
         self.inputs = tuple(_as_key(k) for k in self.inputs)
@@ -65,6 +71,17 @@ class Pass:
     @property
     def output_names(self) -> list[str]:
         return [name for name, _ in self.outputs]
+
+    def targets(self, ctx) -> list:
+        """The textures the pass draws into (gpu/textures.py Target: name, size, format, layers),
+        which the graph takes from the pool before it runs (as `allocated`); a pass that only
+        writes resources it was handed, or textures of its own cache, declares none."""
+        return []
+
+    def programs(self, ctx) -> list[tuple[dict, dict | None]]:
+        """The programs the pass draws with, as (stages, defines): the graph signs a cached pass
+        by the knobs whose uniforms they read (lesson_app/graph.py), before it runs."""
+        return []
 
     def run(self, ctx, frame: "Frame") -> None:  # pragma: no cover - every pass overrides it
         """Draw the pass's outputs from its inputs; `ctx` (passes/context.py) is all it may use
@@ -163,6 +180,9 @@ class Frame:
     light_groups: object = None  # lights/light_groups.py LightGroups: what the frame's lights are
     caster_sets: dict = field(default_factory=dict)  # light -> the casters inside its frustum
     latest: dict = field(default_factory=dict, repr=False)  # name -> the key last written
+    signed: dict = field(default_factory=dict, repr=False)  # key -> the signature of what it holds
+    # (pass, pool name, sized gpu/textures.py Target) for each target the graph allocated a pass
+    allocations: list = field(default_factory=list, repr=False)
     io: PassIO | None = field(default=None, repr=False)  # while a pass runs: what it may touch
 
     @property

@@ -5,8 +5,9 @@ import moderngl
 import numpy as np
 
 from lesson_app.gpu.geometry import set_uniforms
+from lesson_app.gpu.textures import Target
 from lesson_app.passes.base import Pass
-from lesson_app.passes.light import ACCUMULATORS
+from lesson_app.passes.light import ACCUMULATOR_TARGETS, ACCUMULATORS
 
 
 
@@ -18,17 +19,22 @@ class ComposePass(Pass):
         inset = (("shadow_map", inset_light),) if (
             inset_light is not None and ctx.knobs.values.get("debug_view") == "shadow_map") else ()
         acc = ACCUMULATORS[:2]
-        env = ("env", "env_borders") if ctx.uses_environment else ()
+        env = ("env", "env_borders") if ctx.uses_environment else ()  # passes/environment.py's
         super().__init__("compose", "compose",
-                         ("gbuffer_position", "gbuffer_albedo", *(acc if lit else ()), *inset),
-                         ("color", "display", *(() if lit else ACCUMULATORS), *env))
+                         ("gbuffer_position", "gbuffer_albedo", *(acc if lit else ()), *inset, *env),
+                         ("color", "display", *(() if lit else ACCUMULATORS)))
+        self.lit = lit
+
+    def targets(self, ctx):
+        # A scene without lights: this pass clears the accumulators the light passes would fill.
+        return [Target("color"), Target("display"), *(() if self.lit else ACCUMULATOR_TARGETS)]
 
     def run(self, ctx, frame):
-        out = [ctx.pool.texture(name, frame.size, 4, "f4") for name in ("color", "display")]
+        out = [self.allocated[name] for name in ("color", "display")]
         fbo = ctx.pool.framebuffer(out)
         ctx.gl.disable(moderngl.DEPTH_TEST)
         if "radiance" not in frame.targets:  # a scene without lights: clear the accumulators
-            acc = [ctx.pool.texture(n, frame.size, 4, "f4") for n in ACCUMULATORS]
+            acc = [self.allocated[n] for n in ACCUMULATORS]
             ctx.pool.framebuffer(acc).clear(0.0, 0.0, 0.0, 0.0)
             frame.targets.update(zip(ACCUMULATORS, acc))
         prog = ctx.program({"vert": "common/fullscreen.vert", "frag": "common/compose.frag"})
@@ -50,20 +56,6 @@ class ComposePass(Pass):
             "u_camera_position": tuple(frame.camera["position"]),
         }
         set_uniforms(prog, uniforms)
-        if env is not None:
-            from lesson_app.lights.environment import split_borders
-
-            env_light, env_map, split = env
-            mask = None
-            if knobs.get("show_split"):
-                groups = frame.light_groups  # the rectangles drawn: a merged light's members'
-                lights = None if groups is None else groups.own + [split.lights[i] for m in groups.merged
-                                                                   for i in m.members]
-                mask = split_borders(split, env_map.size, lights)
-            cube, borders = ctx.env_cache.cube_texture(ctx.gl, env_map, float(env_light.intensity), mask)
-            frame.targets["env"] = cube
-            if borders is not None:
-                frame.targets["env_borders"] = borders
         ctx.bind_textures(prog, frame, {"u_radiance": "radiance", "u_visibility": "visibility",
                                       "u_gbuffer_position": "gbuffer_position",
                                       "u_gbuffer_albedo": "gbuffer_albedo", "u_shadow_map": "shadow_map",

@@ -4,7 +4,10 @@ texel, 1 (the far plane) where there is none. Objects with casts_shadows = false
 import moderngl
 
 from lesson_app.gpu.geometry import set_uniforms
+from lesson_app.gpu.textures import Target
 from lesson_app.passes.base import Pass
+
+PROGRAM = {"vert": "common/depth.vert", "frag": "common/depth.frag"}
 
 
 class DepthPass(Pass):
@@ -12,15 +15,22 @@ class DepthPass(Pass):
         super().__init__(f"depth[{light.name}]", "depth", ("scene", ("frustum", light.name)),
                          (("shadow_map", light.name),), knobs_read=("shadow_map_size",), light=light)
 
+    def programs(self, ctx):
+        return [(PROGRAM, None)]
+
+    def targets(self, ctx):
+        # The map keeps the linear depth as a float (R32F); the depth buffer only orders the casters.
+        return [Target("shadow_map", "shadow_map_size", 1, "f4", per_light=True),
+                Target("shadow_depth", "shadow_map_size", kind="depth")]
+
     def run(self, ctx, frame):
-        n = int(ctx.knobs_for(self.light)["shadow_map_size"])
-        tex = ctx.pool.texture(self.target("shadow_map"), (n, n), 1, "f4")
-        fbo = ctx.pool.framebuffer([tex], ctx.pool.depth("shadow_depth", (n, n)))
+        tex = self.allocated["shadow_map"]
+        fbo = ctx.pool.framebuffer([tex], self.allocated["shadow_depth"])
         fbo.use()
         fbo.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
         ctx.gl.enable(moderngl.DEPTH_TEST)
         ctx.gl.disable(moderngl.CULL_FACE)  # thin casters (the plane, the pole) cast from both sides
-        prog = ctx.program({"vert": "common/depth.vert", "frag": "common/depth.frag"})
+        prog = ctx.program(PROGRAM)
         set_uniforms(prog, frame.frusta[self.light.name].uniforms())
         for obj, mesh, world in frame.casters(self.light.name):
                 set_uniforms(prog, {"u_model": world})

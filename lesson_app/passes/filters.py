@@ -15,7 +15,9 @@ import math
 import moderngl
 
 from lesson_app.gpu.geometry import set_uniforms
+from lesson_app.gpu.textures import Target
 from lesson_app.passes.base import Pass
+from lesson_app.passes.basis import basis_target
 
 _LAYERED = {"vert": "common/layered.vert", "geom": "common/layered.geom"}
 
@@ -38,6 +40,35 @@ class FilterPass(Pass):
                                      "kernel", "kernel_shape"), light=light)
         self.source = source
 
+    def targets(self, ctx):
+        """The blur's two passes' images, stored as the basis is; the SAT in fixed point (and the
+        compute path's work buffer, or the fragment path's ping-pong table); the mip chain is
+        built in the basis images themselves."""
+        mode, src = ctx.knobs["filter"], self.source
+        if mode == "blur":
+            return [basis_target(ctx, self.light, f"{src}_blur_x"), basis_target(ctx, self.light, f"{src}_filtered")]
+        if mode != "sat":
+            return []
+        layers = basis_target(ctx, self.light, src).layers
+        table = Target(f"{src}_sat", "shadow_map_size", 4, "u4", layers=layers, per_light=True)
+        if ctx.gpu.compute:
+            return [table, Target(f"{src}_sat_work", "shadow_map_size", 4, "u4", layers=layers,
+                                  kind="buffer", per_light=True)]
+        return [table, Target(f"{src}_sat_pong", "shadow_map_size", 4, "u4", layers=layers, per_light=True)]
+
+    def programs(self, ctx):
+        """The blur's program; the SAT's compute shaders (rows, columns), or below OpenGL 4.3
+        its fragment programs (quantise, double); the mip chain needs none."""
+        shaders, mode = ctx.step.shaders, ctx.knobs["filter"]
+        if mode == "blur":
+            return [({**_LAYERED, "frag": shaders["blur"]}, None)]
+        if mode == "sat" and ctx.gpu.compute:
+            return [({"comp": shaders["sat_rows"]}, None), ({"comp": shaders["sat_cols"]}, None)]
+        if mode == "sat":
+            return [({**_LAYERED, "frag": shaders["sat_quantise"]}, None),
+                    ({**_LAYERED, "frag": shaders["sat_double"]}, None)]
+        return []
+
     def run(self, ctx, frame):
         mode = ctx.knobs["filter"]
         {"blur": self._blur, "sat": self.summed_area_table, "mip": self._mip}[mode](ctx, frame)
@@ -45,12 +76,9 @@ class FilterPass(Pass):
     # -- blur -----------------------------------------------------------------------------------
     def _blur(self, ctx, frame):
         src = frame.targets[self.source]
-        size, layers = src.size[:2], src.size[2]
-        # The blurred images are stored as the basis is (its channels and format, 16-bit included).
-        comps, dtype = src.components, src.dtype
-        tmp = ctx.pool.texture(self.target(f"{self.source}_blur_x"), size, comps, dtype, layers=layers)
-        out = ctx.pool.texture(self.target(f"{self.source}_filtered"), size, comps, dtype, layers=layers)
-        prog = ctx.program({**_LAYERED, "frag": ctx.step.shaders["blur"]})
+        layers = src.size[2]
+        tmp, out = self.allocated[f"{self.source}_blur_x"], self.allocated[f"{self.source}_filtered"]
+        prog = ctx.program(*self.programs(ctx)[0])
         set_uniforms(prog, ctx.knobs_for(self.light).uniforms())
         for source, target, direction in ((src, tmp, (1, 0)), (tmp, out, (0, 1))):
             ctx.pool.framebuffer([target]).use()
@@ -67,12 +95,11 @@ class FilterPass(Pass):
         # The fixed point covers the values' declared range (the step's [basis] range): a value
         # outside it would be clamped, so the step declares where its values lie.
         value_range = ctx.step.basis_layout(ctx.knobs).value_range
-        table = ctx.pool.texture(self.target(f"{self.source}_sat"), (w, h), 4, "u4", layers=layers)
+        table = self.allocated[f"{self.source}_sat"]
         if ctx.gpu.compute:
             # Built in a storage buffer, then copied into the table (glsl/03_csm/sat_rows.comp).
-            work = ctx.pool.buffer(self.target(f"{self.source}_sat_work"), w * h * layers * 16)
-            rows = ctx.compute(ctx.step.shaders["sat_rows"])
-            cols = ctx.compute(ctx.step.shaders["sat_cols"])
+            work = self.allocated[f"{self.source}_sat_work"]
+            rows, cols = (ctx.program(*spec) for spec in self.programs(ctx))
             src.use(0)  # read through a sampler: any channel count and format
             work.bind_to_storage_buffer(0)
             set_uniforms(rows, {"u_source": 0, "u_sat_scale": scale, "u_sat_range": value_range})
@@ -90,13 +117,12 @@ class FilterPass(Pass):
 
     def _sat_doubling(self, ctx, src, table, scale, value_range, layers):
         size = src.size[:2]
-        other = ctx.pool.texture(self.target(f"{self.source}_sat_pong"), size, 4, "u4", layers=layers)
-        quantise = ctx.program({**_LAYERED, "frag": ctx.step.shaders["sat_quantise"]})
+        other = self.allocated[f"{self.source}_sat_pong"]
+        quantise, double = (ctx.program(*spec) for spec in self.programs(ctx))
         ctx.pool.framebuffer([table]).use()
         src.use(0)
         set_uniforms(quantise, {"u_source": 0, "u_sat_scale": scale, "u_sat_range": value_range})
         ctx.geometry.layered(quantise, layers)
-        double = ctx.program({**_LAYERED, "frag": ctx.step.shaders["sat_double"]})
         a, b = table, other
         for axis, n in ((0, size[0]), (1, size[1])):
             step = 1

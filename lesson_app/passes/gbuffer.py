@@ -4,6 +4,7 @@ pixel. Each light's pass shades from it, so every step tests the same points."""
 import moderngl
 
 from lesson_app.gpu.geometry import set_uniforms
+from lesson_app.gpu.textures import Target
 from lesson_app.passes.base import Pass
 
 
@@ -12,10 +13,12 @@ class GBufferPass(Pass):
         super().__init__("gbuffer", "gbuffer", ("scene", "camera"),
                          ("gbuffer_position", "gbuffer_normal", "gbuffer_albedo"))
 
+    def targets(self, ctx):
+        return [*(Target(name) for name in self.output_names), Target("gbuffer_depth", kind="depth")]
+
     def run(self, ctx, frame):
-        size = frame.size
-        targets = [ctx.pool.texture(name, size, 4, "f4") for name in self.output_names]
-        fbo = ctx.pool.framebuffer(targets, ctx.pool.depth("gbuffer_depth", size))
+        targets = [self.allocated[name] for name in self.output_names]
+        fbo = ctx.pool.framebuffer(targets, self.allocated["gbuffer_depth"])
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         ctx.gl.enable(moderngl.DEPTH_TEST)

@@ -17,8 +17,9 @@ import moderngl
 import numpy as np
 
 from lesson_app.gpu.geometry import set_uniforms
+from lesson_app.gpu.textures import Target
 from lesson_app.passes.base import Pass
-from lesson_app.passes.light import ACCUMULATORS, accumulators
+from lesson_app.passes.light import ACCUMULATOR_TARGETS, ACCUMULATORS, accumulators
 
 PROGRAM = {"vert": "common/fullscreen.vert", "frag": "common/hard_lights.frag"}
 DEPTH_PROGRAM = {"vert": "common/depth.vert", "frag": "common/depth.frag"}
@@ -83,16 +84,22 @@ class BatchDepthPass(Pass):
                          (("shadow_atlas", batch.name),), knobs_read=("shadow_map_size",), light=batch)
         self.batch = batch
 
+    def targets(self, ctx):
+        return [Target("shadow_atlas", self.batch.atlas, kind="depth_texture", per_light=True)]
+
+    def programs(self, ctx):
+        return [(DEPTH_PROGRAM, {"WRITE_DEPTH": 1})]
+
     def run(self, ctx, frame):
         b = self.batch
-        atlas = ctx.pool.depth_texture(self.target("shadow_atlas"), b.atlas)
+        atlas = self.allocated["shadow_atlas"]
         fbo = ctx.pool.framebuffer([], atlas)
         fbo.viewport = (0, 0, *b.atlas)
         fbo.use()
         fbo.clear(depth=1.0)
         ctx.gl.enable(moderngl.DEPTH_TEST)
         ctx.gl.disable(moderngl.CULL_FACE)  # as the depth pass: thin casters cast from both sides
-        prog = ctx.program(DEPTH_PROGRAM, {"WRITE_DEPTH": 1})
+        prog = ctx.program(*self.programs(ctx)[0])
         try:
             # A viewport per map: each map rasterised exactly as alone in a texture of its size.
             # (One instanced draw per caster, each instance placed in its tile and cut there by
@@ -109,11 +116,14 @@ class BatchDepthPass(Pass):
         frame.targets["shadow_atlas"] = atlas
 
 
-def bind_lights(ctx, prog, batch: LightBatch, frusta: dict) -> None:
-    """The batch's light rows into the uniform block both batch programs read."""
+# The uniform block of the batch's lights: ROWS vec4 for each of MAX_BATCH lights.
+LIGHTS_BLOCK = Target("hard_lights", (ROWS, MAX_BATCH), 4, "f4", kind="buffer")
+
+
+def bind_lights(prog, block, batch: LightBatch, frusta: dict) -> None:
+    """The batch's light rows into `block` (LIGHTS_BLOCK), the uniform block the program reads."""
     rows = np.zeros((MAX_BATCH, ROWS, 4), np.float32)
     rows[:len(batch.lights)] = light_rows(batch, frusta)
-    block = ctx.pool.buffer("hard_lights", rows.nbytes)
     block.write(rows.tobytes())
     block.bind_to_uniform_block(0)
     prog["HardLights"].binding = 0
@@ -146,13 +156,16 @@ class BatchLightPass(Pass):
                          ACCUMULATORS, light=batch)
         self.batch, self.first = batch, first
 
+    def targets(self, ctx):
+        return [*ACCUMULATOR_TARGETS, LIGHTS_BLOCK]
+
     def run(self, ctx, frame):
         b = self.batch
-        acc, _ = accumulators(ctx, frame, self.first)
+        acc, _ = accumulators(ctx, self, self.first)
         ctx.gl.enable(moderngl.BLEND)
         ctx.gl.blend_func = moderngl.ONE, moderngl.ONE
         prog = ctx.program(PROGRAM, {"MAX_BATCH": MAX_BATCH})
-        bind_lights(ctx, prog, b, frame.frusta)
+        bind_lights(prog, self.allocated["hard_lights"], b, frame.frusta)
         set_uniforms(prog, {**ctx.knobs.uniforms(), "u_count": len(b.lights)})
         atlas = frame.targets["shadow_atlas"]
         atlas.compare_func = "<="

@@ -5,12 +5,14 @@ import moderngl
 import numpy as np
 
 from lesson_app.gpu.geometry import set_uniforms
+from lesson_app.gpu.textures import Target
 from lesson_app.passes.base import Pass
 
 UNSHADOWED = {"vert": "common/fullscreen.vert", "frag": "common/unshadowed.frag"}
 # Targets the light passes add into: radiance, the visibility average (see
 # light_accumulate.glsl), and a per-pixel debug vector a step may fill (step 4: z_avg, ...).
 ACCUMULATORS = ("radiance", "visibility", "light_debug")
+ACCUMULATOR_TARGETS = tuple(Target(name) for name in ACCUMULATORS)  # frame-sized RGBA32F
 # The most other lights a light pass is told of (light_accumulate.glsl's MAX_OTHER_LIGHTS).
 MAX_OTHER_LIGHTS = 64
 # The engine knob soft_resolution: the side of the pixel block whose soft V is computed once
@@ -39,10 +41,10 @@ def other_lights(light, lights: list) -> dict:
     return {"u_other_count": len(others), "u_other_lights": rows, "u_other_weight": weights}
 
 
-def accumulators(ctx, frame, first: bool):
-    """The accumulation targets, bound for a light pass to add into (cleared by the first one),
-    and their framebuffer."""
-    acc = [ctx.pool.texture(name, frame.size, 4, "f4") for name in ACCUMULATORS]
+def accumulators(ctx, p, first: bool):
+    """The accumulation targets pass `p` declared (ACCUMULATOR_TARGETS), bound for it to add
+    into (cleared by the first light's pass), and their framebuffer."""
+    acc = [p.allocated[name] for name in ACCUMULATORS]
     fbo = ctx.pool.framebuffer(acc)
     fbo.use()
     if first:
@@ -67,11 +69,24 @@ class LightPass(Pass):
         # soft_resolution may compute at fewer pixels.
         self.area = area
 
+    def block(self, ctx) -> int:
+        """The side of the pixel block whose V this light computes once (1: every pixel)."""
+        return BLOCKS[ctx.knobs_for(self.light).values.get("soft_resolution", "full")] if self.area else 1
+
+    def targets(self, ctx):
+        block = self.block(ctx)
+        if block == 1:
+            return list(ACCUMULATOR_TARGETS)
+        # Stage 1's samples at 1/block of the frame's side (shared by the lights, each drawing
+        # over the last's), and the depth by which stage 2 marks the pixels left to stage 0.
+        return [*ACCUMULATOR_TARGETS, Target("soft_samples", divisor=block),
+                Target("soft_sample_points", divisor=block), Target("soft_fallback", kind="depth")]
+
     def run(self, ctx, frame):
         light = self.light
-        acc, fbo = accumulators(ctx, frame, self.first)
+        acc, fbo = accumulators(ctx, self, self.first)
         knobs = ctx.knobs_for(light)
-        block = BLOCKS[knobs.values.get("soft_resolution", "full")] if self.area else 1
+        block = self.block(ctx)
         uniforms = self._uniforms(ctx, frame, knobs, block)  # the same for each of its draws
         if block > 1:
             self._reduced(ctx, frame, acc, uniforms, block)
@@ -85,12 +100,10 @@ class LightPass(Pass):
         each drawing over the last's); 2, every pixel whose samples around it lie on its
         surface, depth 0, the others depth 1; then stage 0's shader where the depth is 1 alone
         (a depth test keeps the other pixels from running it at all)."""
-        size = (-(-frame.size[0] // block), -(-frame.size[1] // block))
-        samples = (ctx.pool.texture("soft_samples", size, 4, "f4"),
-                   ctx.pool.texture("soft_sample_points", size, 4, "f4"))
+        samples = (self.allocated["soft_samples"], self.allocated["soft_sample_points"])
         self._draw(ctx, frame, ctx.pool.framebuffer(list(samples)), uniforms, defines={"LIGHT_STAGE": 1},
                    blend=False)
-        fbo = ctx.pool.framebuffer(acc, ctx.pool.depth("soft_fallback", frame.size))
+        fbo = ctx.pool.framebuffer(acc, self.allocated["soft_fallback"])
         ctx.gl.enable(moderngl.DEPTH_TEST)
         try:
             fbo.depth_mask = True

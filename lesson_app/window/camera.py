@@ -4,6 +4,7 @@ the renderer reads every frame; until the mouse moves it, the view is the scene 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,6 +12,15 @@ import numpy as np
 DEGREES_PER_PIXEL = 0.3
 ZOOM_PER_NOTCH = 0.9
 MAX_PITCH = 85.0  # short of the pole, where look-at with a fixed up vector flips
+
+
+def own_camera(scene):
+    """The scene with a camera of its own for the orbit to move, leaving the loaded one as the
+    scene file describes it (a loaded scene is cached and shared by every other render of the
+    process)."""
+    cam = scene.camera
+    return dataclasses.replace(scene, camera=dataclasses.replace(
+        cam, position=cam.position.copy(), target=cam.target.copy(), up=cam.up.copy()))
 
 
 class Orbit:

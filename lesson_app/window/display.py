@@ -7,12 +7,14 @@ from __future__ import annotations
 import ctypes
 import os
 import sys
+import time
 
 import glfw
 
 from lesson_app.errors import LessonError
 
 VERSIONS = ((4, 3), (4, 1), (3, 3))
+TITLE_EVERY = 0.25  # seconds between title updates (each is a round trip to the X server)
 HEADLESS = ("render headlessly instead: lesson-app render --step ID --out F.png, "
             "or lesson-app walkthrough --out DIR")
 
@@ -115,3 +117,29 @@ class Display:
             self.window = None
         glfw.terminate()
         self._egl.restore()
+
+
+class Title:
+    """The window's title: the step(s) shown and the frame's ms, or that a shader or a step
+    file does not load (seen from the taskbar too, until a reload compiles)."""
+
+    def __init__(self, window):
+        self.window = window
+        self.text = ""
+        self.at = 0.0  # when it was last set
+
+    def update(self, session, frame_ms: float, shader_error, step_error) -> None:
+        now = time.perf_counter()
+        if now - self.at < TITLE_EVERY:
+            return
+        self.at = now
+        s = session
+        shown = f"{s.step.number} {s.step.title}"
+        if s.split:
+            shown += f" | {s.right_step.number} {s.right_step.title}"
+        self.text = f"lesson_app - {shown} - {frame_ms:.1f} ms"
+        if shader_error:
+            self.text = f"lesson_app - SHADER ERROR - {shown}"
+        elif step_error:
+            self.text = f"lesson_app - STEP FILE ERROR - {shown}"
+        glfw.set_window_title(self.window, self.text)

@@ -5,6 +5,7 @@ choices, the last shader error, and the keys."""
 from __future__ import annotations
 
 import math
+import time
 
 from imgui_bundle import imgui
 
@@ -14,6 +15,7 @@ from lesson_app.window.input import KEYS
 WIDTH = 440  # the longest step title, and a knob's label beside its widget, at 1280 x 720
 STEP_COLUMNS = 3  # the steps as a grid of "N id" (titles in the tooltips): a dozen in 4 rows
 _ERROR = imgui.ImVec4(1.0, 0.45, 0.4, 1.0)
+NOTE_SECONDS = 3.0  # how long a confirmation (shaders reloaded, screenshot written) stays up
 _CLOCKS = {"wall_finish": "wall clock around glFinish per pass (a CPU rasteriser's timer "
                           "queries under-report)",
            "gl_timer_query": "GL timer queries (the GPU's own time)"}
@@ -70,6 +72,29 @@ def knob_widget(knob: Knob, value, label: str):
     return changed, new
 
 
+class Note:
+    """A short confirmation over the view (shaders reloaded, screenshot written), for a few
+    seconds."""
+
+    def __init__(self, now=time.perf_counter):
+        self.now = now
+        self.text, self.until = "", 0.0
+
+    def show(self, text: str) -> None:
+        self.text, self.until = text, self.now() + NOTE_SECONDS
+
+    @property
+    def current(self) -> str:
+        return self.text if self.now() < self.until else ""
+
+    def expired(self) -> bool:
+        """True once, when its time is up: the view is drawn once more, without it."""
+        if self.text and self.now() >= self.until:
+            self.text = ""
+            return True
+        return False
+
+
 class Panel:
     def __init__(self, app):
         self.app = app
@@ -95,7 +120,7 @@ class Panel:
         # A sidebar the height of the window, as wide as the text scale asks: fitted again
         # every frame, so a resize or a new scale never leaves it short; the view is beside it.
         imgui.set_next_window_pos(imgui.ImVec2(0, 0))
-        imgui.set_next_window_size(imgui.ImVec2(self.width, app.window_size[1]))
+        imgui.set_next_window_size(imgui.ImVec2(self.width, app.layout.window_size[1]))
         imgui.begin("lesson_app", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize
                     | imgui.WindowFlags_.no_collapse)
         pos, size = imgui.get_window_pos(), imgui.get_window_size()
@@ -120,19 +145,20 @@ class Panel:
 
     @property
     def width(self) -> float:
-        return WIDTH * self.app.ui_scale
+        return WIDTH * self.app.layout.ui_scale
 
     # -- sections ---------------------------------------------------------------------------------
     def _errors(self) -> None:
         app = self.app
-        for text in (app.shader_error, app.step_error, app.knob_error, app.gl_error, app.file_error):
+        for text in (app.reloader.shader_error, app.reloader.step_error, app.knob_error, app.gl_error,
+                     app.screenshots.error):
             if text:
                 imgui.push_text_wrap_pos(0.0)
                 imgui.text_colored(_ERROR, text)
                 imgui.pop_text_wrap_pos()
                 self.shown.append(f"error:{text}")
-        if app.last_screenshot:
-            imgui.text_disabled(f"wrote {app.last_screenshot}")
+        if app.screenshots.last:
+            imgui.text_disabled(f"wrote {app.screenshots.last}")
 
     def _measure_overflow(self) -> None:
         """Whether anything drawn reached past the panel's inside edge (a clipped title, a row
@@ -226,11 +252,11 @@ class Panel:
         if app.session.split:
             sides = [(app.session.step.id, "left"), (app.session.right_step.id, "right")]
         for title, side in sides:
-            smoothed = app.timings[side]
+            smoothed = app.sides.timings[side]
             if title:
                 imgui.text_disabled(title)
             # Every pass of the frame's graph: its smoothed ms where it ran, else why not.
-            for name, status, reason in app.graphs[side] or [(n, "ran", "") for n in smoothed.values]:
+            for name, status, reason in app.sides.graphs[side] or [(n, "ran", "") for n in smoothed.values]:
                 if status == "ran" and name in smoothed.values:
                     imgui.text(f"{name:<22} {smoothed.values[name]:8.2f}")
                 else:
@@ -261,12 +287,12 @@ class Panel:
     def _scene(self) -> None:
         app = self.app
         imgui.separator_text("Scene")
-        w, h = app.size
+        w, h = app.layout.size
         t = app.session.clock.time()
         state = "paused" if app.session.clock.paused else "playing"
-        lights = app.light_counts["left"] or len(app.scene.lights)
+        lights = app.sides.light_counts["left"] or len(app.scene.lights)
         imgui.text(f"{app.scene.name}: {lights} light(s) shaded, {w} x {h}")
-        groups = app.light_groups["left"]
+        groups = app.sides.light_groups["left"]
         if groups:  # the environment's lights: the split's own and the merged, with their shares
             imgui.text_wrapped(groups)
             self.shown.append(f"groups:{groups}")
@@ -281,7 +307,7 @@ class Panel:
         if not imgui.collapsing_header("Keys", imgui.TreeNodeFlags_.default_open):
             return
         rows = list(KEYS) + [(k.key, f"{k.label or k.name} (Shift: back)")
-                             for k in self.app.shown_knobs().values() if k.key]
+                             for k in self.app.session.shown_knobs().values() if k.key]
         for keys, what in rows:
             imgui.text(f"{keys:<13} {what}")
             self.shown.append(f"key:{keys}")
@@ -292,10 +318,11 @@ class Panel:
         reloaded, screenshot written) for a few seconds."""
         app = self.app
         draw = imgui.get_foreground_draw_list()
-        x0, w = app.view_in_window
+        x0, w = app.layout.view_in_window
         y = 0.0
-        if app.banner:
-            text = app.banner.strip()
+        banner = app.reloader.banner
+        if banner:
+            text = banner.strip()
             pad = 6.0
             size = imgui.calc_text_size(text, wrap_width=w - 2 * pad)
             draw.add_rect_filled(imgui.ImVec2(x0, 0), imgui.ImVec2(x0 + w, size.y + 2 * pad),
@@ -304,8 +331,8 @@ class Panel:
                           imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 1, 1, 1)), text,
                           wrap_width=w - 2 * pad)
             y = size.y + 2 * pad
-            self.shown.append(f"banner:{app.banner}")
-        note = app.current_note
+            self.shown.append(f"banner:{banner}")
+        note = app.note.current
         if note:
             draw.add_text(imgui.ImVec2(x0 + 8, y + 8),
                           imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 1, 0.6, 1)), note)
@@ -314,11 +341,11 @@ class Panel:
     def _labels(self) -> None:
         """The steps' names above the two halves of the split view."""
         app, s = self.app, self.app.session
-        x0, w = app.view_in_window
+        x0, w = app.layout.view_in_window
         draw = imgui.get_foreground_draw_list()
         white = imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 1, 1, 1))
         x = x0 + s.divider * w
-        left, right = app.split_labels()
+        left, right = s.split_labels()
         draw.add_text(imgui.ImVec2(x - imgui.calc_text_size(left).x - 8, 8), white, left)
         draw.add_text(imgui.ImVec2(x + 8, 8), white, right)
         self.shown += [f"label:{s.step.id}", f"label:{s.right_step.id}"]

@@ -35,11 +35,11 @@ class Recorder:
 
     def turn(self) -> bool:
         """One turn; True when it presented a newly rendered frame."""
-        before = self.app.renders
+        before = self.app.sides.renders
         self.app.turn()
-        if self.app.renders != before:
+        if self.app.sides.renders != before:
             said = next((i for i in self.app.panel.shown if i.startswith("picture:")), None)
-            self.frames.append((time.perf_counter(), self.app.level, self.app.left.size, said))
+            self.frames.append((time.perf_counter(), self.app.scheduler.level, self.app.left.size, said))
             return True
         return False
 
@@ -68,9 +68,9 @@ def measure(step: str, size: tuple[int, int], drag_s: float, env: str | None = N
     rec = Recorder(app)
     try:
         window = glfw.get_x11_window(app.display.window)
-        out = {"step": step, "size": size, "view": app.size, "renderer": app.gpu.renderer}
-        out["first_full_s"] = rec.until(lambda: app.renders >= 1)
-        x0, w = app.view_in_window
+        out = {"step": step, "size": size, "view": app.layout.size, "renderer": app.gpu.renderer}
+        out["first_full_s"] = rec.until(lambda: app.sides.renders >= 1)
+        x0, w = app.layout.view_in_window
         thread = drag(window, int(x0 + w / 3), size[1] // 2, drag_s)
         start = time.perf_counter()
         while thread.is_alive():
@@ -86,12 +86,12 @@ def measure(step: str, size: tuple[int, int], drag_s: float, env: str | None = N
         out["still_label"] = app.picture_label
         # A step key and Esc while a full frame renders (Home: the camera back, one full frame).
         other = "2" if app.session.step.number == 1 else "1"
-        for key, done, name in ((other, lambda: app.renders and app.left.step.id != step and app.shows_a_frame, "step_key_s"),
+        for key, done, name in ((other, lambda: app.sides.renders and app.left.step.id != step and app.shows_a_frame, "step_key_s"),
                                 ("Escape", lambda: app.should_close, "esc_s")):
             if name == "esc_s":  # back on the slow step, its full frame under way
                 app.choose_step(app.session.index_by_id(step))
             glfw.post_empty_event()
-            app.handle_key(glfw.KEY_HOME)
+            app.input.handle_key(glfw.KEY_HOME)
             began = [None]
 
             def send(key=key):
@@ -104,7 +104,7 @@ def measure(step: str, size: tuple[int, int], drag_s: float, env: str | None = N
             rec.until(lambda: began[0] is not None and done())
             out[name] = time.perf_counter() - began[0]
             thread.join()
-        out["interrupted"] = app.interrupted
+        out["interrupted"] = app.sides.interrupted
         return out
     finally:
         app.close()

@@ -100,6 +100,18 @@ class Session:
             return index
         return index + 1 if index + 1 < len(self.steps) else index - 1
 
+    def shown(self) -> list[Step]:
+        """The step(s) on screen: the left one, and the right one in the split view."""
+        return [self.step] + ([self.right_step] if self._split else [])
+
+    def shown_knobs(self) -> dict:
+        """The knobs of the step(s) on screen: the left one's first, as its shortcuts win."""
+        return {**(self.right_step.knobs if self._split else {}), **self.step.knobs}
+
+    def split_labels(self) -> tuple[str, str]:
+        """What the split view writes above its two halves."""
+        return f"{self.step.number} {self.step.id}", f"{self.right_step.number} {self.right_step.id}"
+
     def by_number(self, number: int) -> int | None:
         return next((i for i, s in enumerate(self.steps) if s.number == number), None)
 
@@ -108,14 +120,27 @@ class Session:
 
     # -- knobs ------------------------------------------------------------------------------------
     # Every step keeps its own values: an edit changes the step it is made on (and, in the split
-    # view, the other step on screen, see App.set_knob), so going to another step and back finds
-    # the edits where they were left, and `defaults` resets the step shown alone.
+    # view, the other step on screen, see `edit`), so going to another step and back finds the
+    # edits where they were left, and `defaults` resets the step shown alone.
     def knobs_of(self, step: Step) -> KnobValues:
         return self.knobs[step.id]
 
     def set_knob(self, step: Step, name: str, value) -> None:
         """Validate against `step`'s declaration (a LessonError says what the knob accepts)."""
         self.knobs[step.id].set(name, value, where="knob")
+
+    def edit(self, step: Step, name: str, value) -> None:
+        """The knob of `step`, and in the split view of the other step on screen where it
+        declares it alike (the panel shows such a knob once: the two are compared under one
+        value). A value `step` does not accept raises; one the other does not, it ignores."""
+        self.set_knob(step, name, value)
+        if self._split:
+            other = self.right_step if step.id == self.step.id else self.step
+            if self.shares(step, other, name):
+                try:
+                    self.set_knob(other, name, self.knobs_of(step)[name])
+                except LessonError:
+                    pass  # outside that step's range: it keeps its own value
 
     def shares(self, step: Step, other: Step, name: str) -> bool:
         """Whether `other` declares knob `name` as `step` does, with the same default: the split
