@@ -136,6 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def cmd_render(args) -> None:
     from lesson_app import headless, images
+    from lesson_app.job import Job, check_environment
 
     if bool(args.step) == bool(args.compare):
         raise LessonError("render: give --step ID, or --compare A,B")
@@ -151,7 +152,7 @@ def cmd_render(args) -> None:
             for name, result in zip(args.compare.split(","), results):
                 print(f"[{name.strip()}]\n{headless.explain(result)}")
         return
-    job = headless.Job.make(args.step, args.scene, args.size, args.time, args.assignments, args.preset,
+    job = Job.make(args.step, args.scene, args.size, args.time, args.assignments, args.preset,
                             args.env, args.sanitize)
     images.check_writable(args.out)
     if args.exr:
@@ -196,10 +197,11 @@ def cmd_render(args) -> None:
 
 def cmd_reference(args) -> None:
     from lesson_app import headless, images
+    from lesson_app.job import Job, check_environment
     from lesson_app.reference.record import made_with
     from lesson_app.reference.truth import reference
 
-    job = headless.Job.make(args.step, args.scene, args.size, args.time, args.assignments, args.preset,
+    job = Job.make(args.step, args.scene, args.size, args.time, args.assignments, args.preset,
                             args.env, args.sanitize)
     images.check_writable(args.out)
     if args.png:  # before the rays: a bad --png must not cost them, nor leave the EXR alone
@@ -214,15 +216,16 @@ def cmd_reference(args) -> None:
 
 def cmd_window(args) -> None:
     from lesson_app import headless
+    from lesson_app.job import Job, check_environment
     from lesson_app.steps import all_steps
     from lesson_app.window.app import run
 
     # The same validation as `render`, before any window opens: bad input is one line, exit 2.
-    job = headless.Job.make(args.step or all_steps()[0].id, args.scene, args.size, args.time,
+    job = Job.make(args.step or all_steps()[0].id, args.scene, args.size, args.time,
                             args.assignments, args.preset, args.env, args.sanitize)
     # Every step can be opened from the window: a map that cannot be read is refused now, not
     # when an environment step is chosen in front of the class.
-    headless.check_environment(job.scene)
+    check_environment(job.scene)
     run(job, no_compute=args.no_compute, ui_scale=args.ui_scale)
 
 

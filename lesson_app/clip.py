@@ -139,6 +139,7 @@ def write_clip(path: str, frames: list, fps: float) -> None:
 def render_sweep(job, sweep: Sweep, assignments=(), no_compute: bool = False) -> list:
     """The labelled frames, one per value of the sweep, on one renderer."""
     from lesson_app import headless
+    from lesson_app.job import Job
     from lesson_app.progress import Progress
     from lesson_app.scene.transforms import orbit
 
@@ -167,11 +168,12 @@ def render_sweep(job, sweep: Sweep, assignments=(), no_compute: bool = False) ->
 
 def run(args) -> None:
     from lesson_app import headless, images
+    from lesson_app.job import Job
 
     out = str(args.out)
     if not out.lower().endswith(FORMATS):
         raise LessonError(f"--out {out}: a clip is .gif or .mp4")
-    job = headless.Job.make(args.step, args.scene, args.size, args.time, args.assignments, args.preset,
+    job = Job.make(args.step, args.scene, args.size, args.time, args.assignments, args.preset,
                             args.env, args.sanitize)
     sweep = parse_sweep(args.sweep, job.step, args.frames)
     images.check_writable(out)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from lesson_app import headless
+from lesson_app.job import Job, check_environment, parse_size
 from lesson_app.captions import label_corner
 from lesson_app.errors import LessonError
 from lesson_app.knobs import KnobValues
@@ -59,12 +60,12 @@ def render_compare(spec: str, scene: str, size, time: float, assignments, split:
     if env is not None:
         the_scene = with_environment(the_scene, env, sanitize)
     if any("split" in s.passes for s in steps):
-        headless.check_environment(the_scene)
-    size = headless.parse_size(size) if isinstance(size, str) else tuple(size)
+        check_environment(the_scene)
+    size = parse_size(size) if isinstance(size, str) else tuple(size)
     halves, results = [], []
     gpu = headless.shared_gpu()
     for step, kv in zip(steps, knobs):
-        job = headless.Job(step, the_scene, kv, size, float(time))
+        job = Job(step, the_scene, kv, size, float(time))
         # No reuse of the warm-up's shadow passes: the timed frame runs every pass, as a frame
         # whose light or geometry moved does.
         renderer = Renderer(gpu, the_scene, step, kv, size, cache=False)

@@ -138,7 +138,7 @@ class Option:
         return int(w), int(h)
 
     def check(self, value):
-        """A value given in code (a caller of headless.Job.make): the same rule as the text."""
+        """A value given in code (a caller of Job.make): the same rule as the text."""
         if self.pair:
             return self.pair_values(value)
         if isinstance(value, numbers.Real) and not isinstance(value, (bool, int)):
@@ -159,7 +159,7 @@ FRAMES = Option("--frames", Number("int", 1, 10000), "consecutive frames, 1/30 s
 SAMPLES = Option("--samples", Number("int", 1, 65536), "rays per pixel and light")
 THRESHOLD = Option("--threshold", Number("float", 0.0, 1.0, open_lo=True),
                    "the split's t: a rectangle grows while its next strip brings more than t of its energy")
-# window/app.py's UI_SCALES span it (not imported: parsing stays free of glfw).
+# window/layout.py's UI_SCALES span it (not imported: parsing stays free of glfw).
 UI_SCALE = Option("--ui-scale", Number("float", 0.75, 3.0), "the panel's text and width, times 13 px")
 # skies.MAX_SIZE (not imported: parsing the command line stays free of numpy).
 FACE_SIZE = Option("--size", Number("int", 1, 1024), "face size of a built-in map in texels")

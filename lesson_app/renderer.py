@@ -13,10 +13,11 @@ from lesson_app.gpu.programs import ProgramCache
 from lesson_app.gpu.textures import TexturePool
 from lesson_app.knobs import KnobValues
 from lesson_app.graph import FrameGraph
-from lesson_app.lights.environment import DEFAULT_ENVIRONMENT, EnvironmentCache
+from lesson_app.lights.environment.lighting import DEFAULT_ENVIRONMENT, EnvironmentCache
 from lesson_app.lights.frame_lights import FrameLights
 from lesson_app.lights.volumes import bounds_of, scene_boxes
-from lesson_app.passes.base import Frame, Pass
+from lesson_app.frame import Frame
+from lesson_app.passes.base import Pass
 from lesson_app.passes.environment import EnvironmentMapPass, SplitPass
 from lesson_app.passes.basis import BasisPass
 from lesson_app.passes.filters import FilterPass

@@ -29,8 +29,8 @@ def run(args) -> None:
     from pathlib import Path
 
     from lesson_app import images
-    from lesson_app.lights.envmap import load_env
-    from lesson_app.lights.split import check_threshold, save_png, split_env, to_json
+    from lesson_app.lights.environment.envmap import load_env
+    from lesson_app.lights.environment.split import check_threshold, save_png, split_env, to_json
 
     threshold = check_threshold(args.threshold, "--threshold")
     outputs = [Path(args.json)] + ([Path(args.png)] if args.png else [])

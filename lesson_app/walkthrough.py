@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from lesson_app import headless, images
+from lesson_app.job import Job, check_environment, parse_size
 from lesson_app.captions import contact_sheet, label
 from lesson_app.errors import LessonError
 from lesson_app.renderer import Renderer
@@ -41,7 +42,7 @@ def csm_pictures(folder, scene, size, time, md, tiles) -> list[Path]:
     try:
         for M in (1, 2, 4, 8, 16):
             knobs = csm.knob_values(None, [f"M={M}", "alpha=0", "scale=1", "debug_view=visibility"])
-            job = headless.Job(csm, the_scene, knobs, small, time)
+            job = Job(csm, the_scene, knobs, small, time)
             renderer.set_step(csm, knobs)
             strip.append(label(headless.render(job, renderer=renderer).srgb8(), f"M = {M}"))
     finally:
@@ -60,7 +61,7 @@ def render_step(gpu, scene, step, size, time: float) -> list:
     out, renderer = [], None
     try:
         for preset in (None, *step.presets):
-            job = headless.Job(step, scene, step.knob_values(preset), size, time, preset)
+            job = Job(step, scene, step.knob_values(preset), size, time, preset)
             if renderer is None:
                 renderer = Renderer(gpu, scene, step, job.knobs, size)
             else:
@@ -78,12 +79,12 @@ def run(out: str, scene: str = "default", size: str = "640x360", time: float = 0
     folder = Path(out)
     if folder.exists() and not folder.is_dir():
         raise LessonError(f"{display_path(folder)}: exists and is not a folder")
-    size_wh = headless.parse_size(size)
+    size_wh = parse_size(size)
     the_scene = load_scene(scene)
     if env is not None:
         the_scene = with_environment(the_scene, env)
     if any("split" in s.passes for s in all_steps()):
-        headless.check_environment(the_scene)
+        check_environment(the_scene)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as e:

@@ -4,7 +4,7 @@ import tempfile
 import numpy as np
 import pytest
 
-# The splits' disk cache (lesson_app/lights/split_store.py) in a folder of this run's own, before
+# The splits' disk cache (lesson_app/lights/environment/split_store.py) in a folder of this run's own, before
 # anything is imported or launched: a test sees its first split computed, and no run writes to
 # the user's cache (the commands the tests launch inherit it).
 os.environ["LESSON_APP_CACHE"] = tempfile.mkdtemp(prefix="lesson_app_cache_")

@@ -14,7 +14,7 @@ import pytest
 from lesson_app import headless, resources
 from lesson_app.cli import main
 from lesson_app.gpu.shaders import ShaderLoader
-from lesson_app.lights.envmap import FACE_FILES, builtin, save_cube_exr, save_latlong_exr
+from lesson_app.lights.environment.envmap import FACE_FILES, builtin, save_cube_exr, save_latlong_exr
 from lesson_app.scene import meshes
 from test_bad_input import SCENE
 from test_envmap import _rgb, _write

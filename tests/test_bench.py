@@ -16,7 +16,7 @@ from PIL import Image
 
 from lesson_app import cli, headless
 from lesson_app.bench import analysis, brute_force, command, measure, methods, report, sweeps
-from lesson_app.lights.envmap import load_env
+from lesson_app.lights.environment.envmap import load_env
 from lesson_app.reference.truth import environment_samples
 from lesson_app.steps import get_step
 
@@ -65,7 +65,7 @@ def test_every_file_is_written_and_parses(quick):
 
 def test_the_maps_group_measures_the_real_maps_beside_studio(quick):
     """Step 6 on the built-in studio and the shipped HDRIs in one run: the real maps' splits
-    sized (lights/light_groups.py), the energy kept, the frame timed against studio's."""
+    sized (lights/environment/light_groups.py), the energy kept, the frame timed against studio's."""
     out, _ = quick
     doc = json.loads((out / "maps.json").read_text(encoding="utf-8"))
     rows = {r["map"]: r for r in doc["rows"]}

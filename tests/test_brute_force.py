@@ -125,8 +125,8 @@ def test_the_worst_window_is_where_the_error_is():
 def test_stratified_directions_follow_the_map():
     """Every stratum of the unit square gets one sample, so the directions cover the map's energy
     evenly: the share of samples on each face is within one stratum row of its energy share."""
-    from lesson_app.lights.cube import direction_to_texel
-    from lesson_app.lights.envmap import load_env
+    from lesson_app.lights.environment.cube import direction_to_texel
+    from lesson_app.lights.environment.envmap import load_env
 
     env = load_env("studio")
     count = 400

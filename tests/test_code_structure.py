@@ -180,7 +180,7 @@ def test_the_engine_reads_the_knobs_its_table_names_and_no_others():
     from lesson_app.engine_knobs import ENGINE_KNOBS
 
     names = set().union(*[set(s.knobs) for s in all_steps()]) | set(ENGINE_KNOBS)
-    engine = [*ROOT.glob("passes/*.py"), *ROOT.glob("lights/*.py"), *ROOT.glob("gpu/*.py"),
+    engine = [*ROOT.glob("passes/*.py"), *ROOT.glob("lights/**/*.py"), *ROOT.glob("gpu/*.py"),
               *ROOT.glob("scene/*.py"), *ROOT.glob("reference/*.py"),
               ROOT / "renderer.py", ROOT / "graph.py", ROOT / "headless.py"]
     read = {}

@@ -6,8 +6,8 @@ import pytest
 
 from lesson_app import headless
 from lesson_app.passes import hard_batch
-from lesson_app.lights.envmap import load_env
-from lesson_app.lights.split import split_env
+from lesson_app.lights.environment.envmap import load_env
+from lesson_app.lights.environment.split import split_env
 from lesson_app.reference.truth import errors, reference
 from lesson_app.renderer import Renderer
 from scenes import camera, ground, sphere, write_scene

@@ -10,8 +10,8 @@ import OpenEXR
 import pytest
 
 from lesson_app.errors import LessonError
-from lesson_app.lights import envfile, skies
-from lesson_app.lights.envmap import (BUILTINS, FACE_FILES, EnvMap, builtin, cube_cross,
+from lesson_app.lights.environment import envfile, skies
+from lesson_app.lights.environment.envmap import (BUILTINS, FACE_FILES, EnvMap, builtin, cube_cross,
                                       direction_to_texel, latlong_directions, latlong_to_cube,
                                       load_env, rect_solid_angle, save_cube_exr, save_latlong_exr,
                                       texel_directions, texel_solid_angles)

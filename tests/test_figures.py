@@ -19,9 +19,9 @@ from lesson_app.figures.filter_then_test import box_filter
 from lesson_app.figures.frames import FigureContext
 from lesson_app.figures.pcf_probe import pcf_visibility
 from lesson_app.gpu.shaders import ShaderLoader
-from lesson_app.lights.envmap import LUMINANCE, cube_cross, load_env
-from lesson_app.lights.light_groups import group as group_lights
-from lesson_app.lights.split import split_env
+from lesson_app.lights.environment.envmap import LUMINANCE, cube_cross, load_env
+from lesson_app.lights.environment.light_groups import group as group_lights
+from lesson_app.lights.environment.split import split_env
 from lesson_app.reference import fourier
 from lesson_app.resources import glsl_dir
 from lesson_app.steps import get_step
@@ -231,7 +231,7 @@ def test_environment_sum_adds_up_to_the_frame(made):
     frame, surface, lights, alone = d["frame"], d["surface"], d["lights"], d["alone"]
     threshold = d["split"].threshold
     assert threshold == get_step("env_shadows").knob_values()["threshold"]
-    # Every light the frame shades: the split's, its wide bright ones cut (lights/light_groups.py).
+    # Every light the frame shades: the split's, its wide bright ones cut (lights/environment/light_groups.py).
     env, k = load_env(environment_sum.MAP), get_step("env_shadows").knob_values()
     shaded = group_lights(split_env(env, threshold), k["rest_share"], k["max_lights"],
                           k["merge_error"], k["cut_error"], env)

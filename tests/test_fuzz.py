@@ -23,7 +23,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from lesson_app.cli import main
-from lesson_app.lights.envmap import builtin, save_cube_exr, save_latlong_exr
+from lesson_app.lights.environment.envmap import builtin, save_cube_exr, save_latlong_exr
 import scenes
 
 SECONDS = float(os.environ.get("LESSON_APP_FUZZ_SECONDS", "0"))

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lesson_app import headless
-from lesson_app.lights.envmap import LUMINANCE, EnvMap, save_cube_exr
+from lesson_app.lights.environment.envmap import LUMINANCE, EnvMap, save_cube_exr
 from lesson_app.reference.truth import errors, reference
 import scenes
 from oracles import pcf_oracle

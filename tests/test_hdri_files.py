@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from lesson_app import headless
-from lesson_app.lights import envfile
-from lesson_app.lights.split import SplitCache
+from lesson_app.lights.environment import envfile
+from lesson_app.lights.environment.split import SplitCache
 from lesson_app.steps import get_step
 
 HDRI = Path(__file__).parent / "data" / "hdri"
@@ -96,7 +96,7 @@ def test_step6_on_a_real_map_is_close_to_its_truth(gpu, path):
 def _close_to_its_truth(gpu, path):
     """Shadow RMSE of V against the map's own ray-cast truth, where the shadow is (the accuracy
     tool's figure, against a truth of as many directions: at 128 the truth itself is 0.02 to 0.04
-    off), at most 0.05 with the split sized (lights/light_groups.py) as by default; far fewer
+    off), at most 0.05 with the split sized (lights/environment/light_groups.py) as by default; far fewer
     lights shaded than split."""
     from lesson_app.accuracy import metrics
     from lesson_app.accuracy.measure import ENV_DIRECTIONS

@@ -28,7 +28,7 @@ from PIL import Image
 
 from lesson_app import compare, headless, images, inputs
 from lesson_app.cli import build_parser, main
-from lesson_app.lights import envmap, skies
+from lesson_app.lights.environment import envmap, skies
 from lesson_app.steps import all_steps
 from test_bad_input_catalogue import fails_cleanly
 from test_properties import SETTINGS

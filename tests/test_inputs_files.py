@@ -27,7 +27,7 @@ import trimesh
 from lesson_app import images
 from lesson_app.cli import main
 from lesson_app.errors import LessonError
-from lesson_app.lights.envmap import save_latlong_exr
+from lesson_app.lights.environment.envmap import save_latlong_exr
 from test_bad_input import SCENE  # a plane and a mesh from a file, one directional light
 from test_bad_input_catalogue import fails_cleanly
 

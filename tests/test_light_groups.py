@@ -1,4 +1,4 @@
-"""The split sized by what it buys (lesson_app/lights/light_groups.py): the lights that carry the
+"""The split sized by what it buys (lesson_app/lights/environment/light_groups.py): the lights that carry the
 energy on their own, the rest merged into a few large lights, nothing lost or counted twice; a
 group's light gives its members' unshadowed irradiance exactly; the count follows the map; the
 wide bright lights cut into lights of the map that tile them and hold their energy."""
@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lesson_app.lights import envfile
-from lesson_app.lights.envmap import LUMINANCE, EnvMap, builtin
-from lesson_app.lights.light_groups import group
-from lesson_app.lights.split import SplitCache, cut_light, split_face
+from lesson_app.lights.environment import envfile
+from lesson_app.lights.environment.envmap import LUMINANCE, EnvMap, builtin
+from lesson_app.lights.environment.light_groups import group
+from lesson_app.lights.environment.split import SplitCache, cut_light, split_face
 from lesson_app.steps import get_step
 
 HDRI = Path(__file__).parent / "data" / "hdri"
@@ -131,7 +131,7 @@ def test_a_group_gives_its_members_unshadowed_irradiance_exactly(name):
 
 
 def test_a_group_of_one_light_is_that_light():
-    from lesson_app.lights.light_groups import _Tables
+    from lesson_app.lights.environment.light_groups import _Tables
 
     split = _split(_random_map())
     i = max(range(len(split.lights)), key=lambda i: split.lights[i].solid_angle)

@@ -7,6 +7,7 @@ The examples are drawn from a fixed seed (derandomize) so that CI sees the same 
 and no example database is written into the checkout."""
 
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +17,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from lesson_app import headless
-from lesson_app.lights.envmap import LUMINANCE, EnvMap
-from lesson_app.lights.split import SPLITTERS, split_env
-from lesson_app.passes.base import Frame
+from lesson_app.lights.environment.envmap import LUMINANCE, EnvMap
+from lesson_app.lights.environment.split import SPLITTERS, split_env
+from lesson_app.frame import Frame
 from lesson_app.passes.filters import FilterPass, sat_scale
 from lesson_app.reference import fourier
 from lesson_app.renderer import Renderer
@@ -79,6 +80,10 @@ def _table(gpu, renderer, filt, image, compute):
     frame.values["basis_layout"] = renderer.step.basis_layout(renderer.knobs)  # CSM's: values in [-1, 1]
     saved, gpu.compute = gpu.compute, compute and gpu.ctx.version_code >= 430
     try:
+        # The pass's declared targets, at the image's size and one layer (the graph would size
+        # them by shadow_map_size and the step's layers).
+        filt.allocated = {t.name: renderer.pool.allocate(t.name, replace(t, layers=1).sized((w, h)))
+                          for t in filt.targets(renderer.context)}
         with frame.running(filt):
             filt.summed_area_table(renderer.context, frame)
         table = np.frombuffer(frame.targets["sat"].read(), np.uint32).reshape(h, w, 4).copy()

@@ -395,14 +395,13 @@ def test_soft_bench_group_quick(tmp_path):
                                   "light larger than the scene", "point light"])
 def test_hard_cases_are_finite_and_bounded(gpu, tmp_path, step, case):
     """Step 4's hard cases (tests/test_step4_filter_size.py's slab scenes) for its rivals."""
-    from test_step4_filter_size import SLAB
+    from test_step4_filter_size import slab_scene
 
-    fmt = {"no blockers": dict(ground="false", slab="[1, 0.2, 1]", height=2.0, casts="false"),
-           "everything blocked": dict(ground="true", slab="[8, 0.2, 8]", height=3.0, casts="true"),
-           "blocker at the near plane": dict(ground="true", slab="[1, 0.2, 1]", height=4.85, casts="true"),
-           }.get(case, dict(ground="true", slab="[1, 0.2, 1]", height=1.0, casts="true"))
-    scene = tmp_path / "case.toml"
-    scene.write_text(SLAB.format(**fmt, light_y=5.0, light_w=20.0 if "larger" in case else 1.0))
+    fmt = {"no blockers": dict(ground=False, slab=[1, 0.2, 1], height=2.0, casts=False),
+           "everything blocked": dict(ground=True, slab=[8, 0.2, 8], height=3.0, casts=True),
+           "blocker at the near plane": dict(ground=True, slab=[1, 0.2, 1], height=4.85, casts=True),
+           }.get(case, dict(ground=True, slab=[1, 0.2, 1], height=1.0, casts=True))
+    scene = slab_scene(tmp_path, **fmt, light_y=5.0, light_w=20.0 if "larger" in case else 1.0)
     size = {"light larger than the scene": "light_size=4", "point light": "light_size=0"}.get(case, "light_size=1")
     result = render(step, str(scene), [size])[0]
     v, ground = check_hard_case(result, case)

@@ -13,9 +13,9 @@ from PIL import Image
 
 from lesson_app.cli import main
 from lesson_app.errors import LessonError
-from lesson_app.lights import skies, split as split_module
-from lesson_app.lights.envmap import BUILTINS, LUMINANCE, EnvMap, builtin, save_latlong_exr
-from lesson_app.lights.split import SPLITS, SPLITTERS, split_env, to_json
+from lesson_app.lights.environment import skies, split as split_module
+from lesson_app.lights.environment.envmap import BUILTINS, LUMINANCE, EnvMap, builtin, save_latlong_exr
+from lesson_app.lights.environment.split import SPLITS, SPLITTERS, split_env, to_json
 
 
 def _random_map():
@@ -220,7 +220,7 @@ def test_split_env_writes_the_lights_as_json_and_a_picture(tmp_path, capsys):
 
 
 def test_the_picture_fills_each_light_with_its_radiance():
-    from lesson_app.lights import split_picture
+    from lesson_app.lights.environment import split_picture
 
     env = builtin("white", 16)
     s = split_env(env, 0.1)
@@ -272,7 +272,7 @@ def test_a_large_map_is_split_on_faces_summed_in_blocks():
     """Faces over SPLIT_FACE texels are summed 2 x 2 (energies and solid angles add exactly):
     the lights keep the map's energy, their rectangles, scaled to the map's faces, cover every
     texel once, and the borders drawn over the map's own faces follow them."""
-    from lesson_app.lights.environment import split_borders
+    from lesson_app.lights.environment.lighting import split_borders
 
     n = 2 * split_module.SPLIT_FACE
     rng = np.random.default_rng(2)

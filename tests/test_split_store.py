@@ -1,4 +1,4 @@
-"""The splits' disk cache (lesson_app/lights/split_store.py): a second command reads the split a
+"""The splits' disk cache (lesson_app/lights/environment/split_store.py): a second command reads the split a
 first one computed, whatever the map's file is called; a changed map or setting misses; a file
 that cannot be read back whole is computed again; `--explain` says which."""
 
@@ -9,11 +9,11 @@ import sys
 import numpy as np
 import pytest
 
-from lesson_app.lights import split_store
-from lesson_app.lights.envmap import builtin
-from lesson_app.lights.cube import EnvMap
-from lesson_app.lights.envfile import save_cube
-from lesson_app.lights.split import SplitCache
+from lesson_app.lights.environment import split_store
+from lesson_app.lights.environment.envmap import builtin
+from lesson_app.lights.environment.cube import EnvMap
+from lesson_app.lights.environment.envfile import save_cube
+from lesson_app.lights.environment.split import SplitCache
 
 
 @pytest.fixture

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lesson_app import headless
-from lesson_app.lights.environment import DEFAULT_MAP
+from lesson_app.lights.environment.lighting import DEFAULT_MAP
 
 SIZE = (320, 180)
 SHARP_PIXELS = 150  # of the frame's 57,600

@@ -66,7 +66,7 @@ def test_drop_removes_an_inherited_knob_and_refuses_an_unknown_one(tmp_path):
 
 
 def test_shipped_steps_have_unique_keys_that_no_window_key_shadows():
-    from lesson_app.window.input import _FIXED, action
+    from lesson_app.window.events import _FIXED, action
 
     for step in all_steps():
         keys = [k.key.upper() for k in step.knobs.values() if k.key]

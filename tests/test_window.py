@@ -24,7 +24,7 @@ from lesson_app.headless import Job
 from lesson_app.images import to_srgb8
 from lesson_app.knobs import Knob
 from lesson_app.steps import all_steps, get_step
-from lesson_app.window import input as keys
+from lesson_app.window import events as keys
 from lesson_app.window.panel import WIDTH as PANEL
 from window_harness import ENV, SIZE, TIME, frame, go_to_step, press, unavailable as _unavailable
 from window_harness import display, open_app  # noqa: F401 - the fixtures

@@ -171,7 +171,7 @@ def test_the_light_budget_keeps_the_brightest_and_their_sum():
 
 
 def _frame():
-    from lesson_app.passes.base import Frame
+    from lesson_app.frame import Frame
 
     return Frame(t=0.7, size=(64, 36), instances=[], frusta={}, camera={})
 

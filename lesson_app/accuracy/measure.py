@@ -8,7 +8,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from lesson_app import headless
+from lesson_app.job import Job, check_environment
 from lesson_app.reference.truth import reference
 from lesson_app.scene.format import Scene, load_scene, with_environment
 from lesson_app.steps import get_step
@@ -29,7 +29,7 @@ class Config:
     env: str | None = None  # overrides every scene's map; None: the scene's own, else DEFAULT_ENV
 
 
-def make_job(scene: Scene, step_id: str, config: Config, preset: str | None = None) -> headless.Job:
+def make_job(scene: Scene, step_id: str, config: Config, preset: str | None = None) -> Job:
     """The step with its defaults (or a preset of it) on the scene; the environment steps get the
     scene's own map (or --env, or the default map), checked now."""
     step = get_step(step_id)
@@ -38,11 +38,11 @@ def make_job(scene: Scene, step_id: str, config: Config, preset: str | None = No
             scene = with_environment(scene, config.env)
         elif scene.environment_light() is None:
             scene = with_environment(scene, DEFAULT_ENV)
-        headless.check_environment(scene)
-    return headless.Job(step, scene, step.knob_values(preset), config.size, config.time, preset)
+        check_environment(scene)
+    return Job(step, scene, step.knob_values(preset), config.size, config.time, preset)
 
 
-def light_model(job: headless.Job) -> tuple:
+def light_model(job: Job) -> tuple:
     """What the truth of this step's frame depends on besides the scene and the frame: see
     reference_light() in reference/truth.py."""
     if "split" in job.step.passes:
@@ -60,11 +60,11 @@ class Truths:
         self.gpu, self.samples = gpu, samples
         self._cache: dict = {}
 
-    def samples_for(self, job: headless.Job) -> int:
+    def samples_for(self, job: Job) -> int:
         """Rays per pixel and light, or, under a map, directions (at least ENV_DIRECTIONS)."""
         return max(self.samples, ENV_DIRECTIONS) if light_model(job)[0] == "environment" else self.samples
 
-    def get(self, scene_name: str, job: headless.Job) -> tuple[dict, float | None]:
+    def get(self, scene_name: str, job: Job) -> tuple[dict, float | None]:
         """(truth outputs, seconds spent, None when it came from the cache)."""
         samples = self.samples_for(job)
         key = (scene_name, light_model(job), job.size, job.time, samples)

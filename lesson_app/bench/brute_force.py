@@ -24,7 +24,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from lesson_app.lights.cube import face_directions
+from lesson_app.lights.environment.cube import face_directions
 from lesson_app.lights.types import DirectionalLight
 
 SCHEMES = ("iid", "stratified", "median_cut")
@@ -75,7 +75,7 @@ def stratified_samples(env, count: int, seed: int):
 
 def median_cut_lights(env, count: int):
     """Directions (energy centroids) and energies (rgb, sum of L dOmega) of the median cut."""
-    from lesson_app.lights.split import median_cut
+    from lesson_app.lights.environment.split import median_cut
 
     regions = median_cut(env, count)
     dirs, energy = [], []

@@ -61,26 +61,26 @@ def run(args) -> dict:
 
     from tqdm import tqdm
 
-    from lesson_app import headless
+    from lesson_app.job import Job
     from lesson_app.bench import (analysis, comparisons, measure, methods, plots, report,
                                   report_comparisons, sweeps)
     from lesson_app.bench.measuring_run import MeasuringRun
-    from lesson_app.lights.envmap import load_env
+    from lesson_app.lights.environment.envmap import load_env
     from lesson_app.resources import display_path
 
     measuring = MeasuringRun(args, sweeps.QUICK, sweeps.FULL)
     folder, config = measuring.folder, measuring.config
     group = check_group(getattr(args, "only", None))
     # The scene and the map, read and checked now (bad input costs no rendering).
-    env_job = headless.Job.make("env_shadows", args.scene, config.size, config.time, env=args.env)
-    headless.Job.make("filter_size", args.scene, config.size, config.time)
+    env_job = Job.make("env_shadows", args.scene, config.size, config.time, env=args.env)
+    Job.make("filter_size", args.scene, config.size, config.time)
     env_light = sweeps.environment_light(env_job.scene)
     env = load_env(env_light.map, sanitize=env_light.sanitize)
     plan = sweeps.only(sweeps.build(config, env), group)
     gpu = measuring.open_gpu()
     load = report.LoadSampler()
 
-    static_jobs = [headless.Job.make(step, "contact", config.size, config.time,
+    static_jobs = [Job.make(step, "contact", config.size, config.time,
                                      [f"shadow_map_size={config.map_size}"] if config.map_size else [])
                    for step in ("shadow_map", "pcf", "csm", "filter_size")
                    if group in (None, sweeps.STATIC)]

@@ -4,7 +4,7 @@ the repository's tests (tests/data/hdri: a studio's many small lamps, a sunset's
 where the checkout has them, and --env FILE if given. Per map:
 - the lat-long to cube conversion and the split, each in a fresh load (wall clock; the split's
   disk cache pointed at an empty folder, so that it is computed);
-- the split's light count and its groups (lights/light_groups.py: the lights shadowed on their
+- the split's light count and its groups (lights/environment/light_groups.py: the lights shadowed on their
   own, the rest merged, with their shares), and the energy they keep (relative error);
 - the frame at FULL.size: the timing layer's per-pass times (gpu/timing.py; on llvmpipe the
   wall clock around glFinish), medians over the frames after warm-up, the maps' frames in turns
@@ -53,9 +53,9 @@ def _prepare(name: str) -> dict:
 
     import numpy as np
 
-    from lesson_app.lights.envmap import LUMINANCE, load_env
-    from lesson_app.lights.light_groups import group
-    from lesson_app.lights.split import SplitCache
+    from lesson_app.lights.environment.envmap import LUMINANCE, load_env
+    from lesson_app.lights.environment.light_groups import group
+    from lesson_app.lights.environment.split import SplitCache
     from lesson_app.steps import get_step
 
     k = get_step("env_shadows").knob_values()
@@ -91,6 +91,7 @@ def run(args) -> dict:
     import json
 
     from lesson_app import headless
+    from lesson_app.job import Job
     from lesson_app.accuracy import metrics
     from lesson_app.bench.measure import time_jobs
     from lesson_app.bench.measuring_run import MeasuringRun
@@ -100,8 +101,8 @@ def run(args) -> dict:
     config = measuring.config
     names = maps(args.env if args.env != BUILTIN else None)
     scenes = config.scenes if args.scene == "default" else (args.scene,)
-    timed = [headless.Job.make("env_shadows", "default", config.size, 0.0, [], env=n) for n in names]
-    compared = {(n, s): headless.Job.make("env_shadows", s, config.accuracy_size, 0.0, [], env=n)
+    timed = [Job.make("env_shadows", "default", config.size, 0.0, [], env=n) for n in names]
+    compared = {(n, s): Job.make("env_shadows", s, config.accuracy_size, 0.0, [], env=n)
                 for n in names for s in scenes}  # every input checked before a frame
     gpu = measuring.open_gpu()
     rows = [_prepare(n) for n in names]
@@ -153,7 +154,7 @@ def markdown(meta: dict, rows: list) -> str:
             f"{r['frame_ms']:.0f} ({r['frame_ms_lo']:.0f}-{r['frame_ms_hi']:.0f}) | {r['to_builtin']:.1f}x | "
             + " | ".join(f"{r[s]['shadow_rmse']:.3f}" for s in scenes) + " |")
     lines += ["", "Own: the lights shadowed each on its own, the split's wide bright ones cut into "
-              "several (lights/light_groups.py). Energy kept: the largest relative difference "
+              "several (lights/environment/light_groups.py). Energy kept: the largest relative difference "
               "between the map's energy and the lights' (own and merged) plus the split's black "
               "rectangles. Shadow RMSE: over the "
               "shadow region (accuracy/metrics.py), against the map's own truth."]

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from lesson_app import headless
+from lesson_app.job import parse_size
 from lesson_app.bench.report import check_folder, machine, write_files
 from lesson_app.resources import display_path
 
@@ -28,7 +29,7 @@ class MeasuringRun:
         self.args = args
         self.folder = check_folder(args.out)
         config = quick if args.quick else full
-        self.config = dataclasses.replace(config, size=headless.parse_size(args.size)) if args.size else config
+        self.config = dataclasses.replace(config, size=parse_size(args.size)) if args.size else config
         self.gpu = None
         self.machine = None
 

@@ -34,7 +34,7 @@ def job_of(point: Point | Truth, config: Config, scene: str, env: str | None, se
 
 def brute_force_scene(scene, count: int, scheme: str = "stratified", seed: int = 1):
     """The scene lit by brute force's N lights alone (bench/brute_force.scene)."""
-    from lesson_app.lights.envmap import load_env
+    from lesson_app.lights.environment.envmap import load_env
 
     env_light = environment_light(scene)
     env = load_env(env_light.map, sanitize=env_light.sanitize)

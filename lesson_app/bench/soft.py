@@ -54,7 +54,7 @@ def run(args) -> dict:
     """Measure every method on every scene and write the files; returns what soft.json holds."""
     import json
 
-    from lesson_app import headless
+    from lesson_app.job import Job
     from lesson_app.bench import successors
     from lesson_app.bench.measure import shadow_pass_times
     from lesson_app.bench.measuring_run import MeasuringRun
@@ -62,7 +62,7 @@ def run(args) -> dict:
     measuring = MeasuringRun(args, QUICK, FULL)
     config = measuring.config
     scenes = config.scenes if args.scene == "default" else (args.scene,)
-    jobs = {s: [headless.Job.make(step, s, config.size, 0.0, list(extra)) for _, step, extra in METHODS]
+    jobs = {s: [Job.make(step, s, config.size, 0.0, list(extra)) for _, step, extra in METHODS]
             for s in scenes}  # every input checked before a frame
     gpu = measuring.open_gpu()
     # The successors group's timing (frames in turns) and figures (one shared region beside

@@ -55,11 +55,12 @@ QUICK = Config((128, 72), 256, 2, 1, 16, repeats=2)
 
 def _jobs(scene: str, config: Config):
     from lesson_app import headless
+    from lesson_app.job import Job
 
     # The filter each method takes: the basis images' 5 x 5 Gaussian, PCF's over the test's
     # results, none for the plain test.
     filters = {"shadow_map": (), "pcf": PCF_FILTER}
-    return [headless.Job.make(step, scene, config.size, 0.0,
+    return [Job.make(step, scene, config.size, 0.0,
                               [*filters.get(step, FILTER), f"shadow_map_size={config.map_size}", *extra])
             for _, step, extra in METHODS]
 
@@ -72,6 +73,7 @@ def bytes_per_texel(job) -> int:
 def visibility(job, gpu, samples: int, truths: dict):
     """The method's V and the scene's truth (ray cast once per scene)."""
     from lesson_app import headless
+    from lesson_app.job import Job
     from lesson_app.reference.truth import reference
 
     key = job.scene.name

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 from lesson_app.bench.brute_force import RANDOM, SCHEMES
-from lesson_app.lights.environment import DEFAULT_ENVIRONMENT
+from lesson_app.lights.environment.lighting import DEFAULT_ENVIRONMENT
 from lesson_app.steps import get_step
 
 AREA, ENVIRONMENT, STATIC = "area", "environment", "static"
@@ -151,7 +151,7 @@ def environment_light(scene):
 
 
 def light_count(env, threshold: float) -> int:
-    from lesson_app.lights.split import split_env
+    from lesson_app.lights.environment.split import split_env
 
     return len(split_env(env, threshold).lights)
 
@@ -271,7 +271,7 @@ def build(config: Config, env) -> Plan:
               ENVIRONMENT, env_truth.key, "defaults", light_count(env, t_default), batch=ENVIRONMENT))
     # Every light of the split as it made it, each on its own (rest_share 0, cut_error 0): the
     # sweeps are of the split's light count, which the sizing of a large split and the cut of
-    # its wide bright lights (lights/light_groups.py) would change.
+    # its wide bright lights (lights/environment/light_groups.py) would change.
     as_split = dict(rest_share=0.0, cut_error=0.0)
     for t, n in sorted(thresholds.items()):
         for splitter in axis("env_shadows", "splitter", 0):

@@ -11,8 +11,8 @@ from functools import lru_cache
 import numpy as np
 from matplotlib.patches import Rectangle
 
-from lesson_app.lights.envmap import cube_cross
-from lesson_app.lights.split_picture import exposure_for, tonemap
+from lesson_app.lights.environment.envmap import cube_cross
+from lesson_app.lights.environment.split_picture import exposure_for, tonemap
 
 
 @lru_cache(maxsize=4)

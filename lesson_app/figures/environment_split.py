@@ -6,7 +6,7 @@ the brightest texel not yet covered (marked) while the strip it would add brings
 its energy. Bottom: the whole map, and its split for the three thresholds of step 6
 (`env_shadows`: presets few_lights and many_lights, and its default), with the light counts.
 
-Every rectangle is one of lesson_app.lights.split.split_env's lights. The order is that of
+Every rectangle is one of lesson_app.lights.environment.split.split_env's lights. The order is that of
 `Split.lights`: split.py makes a face's rectangles one after another and keeps them in that
 order (the dark ones apart), face by face. The figure checks it as it draws, from the slide's
 rule alone: each light's rectangle holds the brightest texel left uncovered by the lights
@@ -20,8 +20,8 @@ from lesson_app.figures import style
 from lesson_app.figures.env_cross import (face_tile, lights_radiance, outline, rect_in_cross,
                                           shown)
 from lesson_app.figures.registry import Made
-from lesson_app.lights.envmap import FACE_ORDER, LUMINANCE, cube_cross, load_env
-from lesson_app.lights.split import split_env
+from lesson_app.lights.environment.envmap import FACE_ORDER, LUMINANCE, cube_cross, load_env
+from lesson_app.lights.environment.split import split_env
 from lesson_app.steps import get_step
 
 MAP = "sky"
@@ -112,7 +112,7 @@ def make(ctx) -> Made:
                     "mean radiance)", fontsize=14)
     caption = (
         f"The split of the environment map into area lights (slide 2.2), by "
-        f"`lesson_app.lights.split.split_env` on the built-in map `{MAP}` (faces of "
+        f"`lesson_app.lights.environment.split.split_env` on the built-in map `{MAP}` (faces of "
         f"{n}² texels). Top: face {FACE_ORDER[face]}, the one "
         f"with the sun, at t = {t:g} (step 6's default), after 1, 2, ... of the "
         f"{len(face_lights)} rectangles the split makes on it, in the order it makes them (red: "

@@ -1,7 +1,7 @@
 """Slide 2.6: putting it together. A frame of step 6 (`env_shadows`: the default scene lit by the
 built-in map `studio`, whose three soft boxes give lights of clearly different sizes) is the sum
 of its area lights' soft shadows. Every light the frame shades (the split's, its wide bright
-ones cut in two: lights/light_groups.py) is rendered alone by the same renderer, step, knobs
+ones cut in two: lights/environment/light_groups.py) is rendered alone by the same renderer, step, knobs
 and pose; the few that bring the most light to this frame are shown
 beside it, one by one, and all the others together.
 
@@ -18,12 +18,13 @@ from matplotlib import patheffects
 from matplotlib.colors import to_rgb
 
 from lesson_app import headless
+from lesson_app.job import Job
 from lesson_app.figures import style
 from lesson_app.figures.env_cross import outline, rect_in_cross, shown
 from lesson_app.figures.frames import TIME
 from lesson_app.figures.registry import Made
 from lesson_app.images import to_srgb8
-from lesson_app.lights.envmap import LUMINANCE
+from lesson_app.lights.environment.envmap import LUMINANCE
 from lesson_app.renderer import Renderer
 
 MAP = "studio"
@@ -54,7 +55,7 @@ def render_lights(ctx) -> dict:
     renderer shaded); the lights ranked by the light they bring to the frame; and the pictures
     shown: the first SHOWN alone and the others together, each brightened by whole stops of the
     step's own exposure knob until its surfaces are about as bright as the frame's."""
-    job = headless.Job.make("env_shadows", "default", size(ctx), TIME, [], env=MAP)
+    job = Job.make("env_shadows", "default", size(ctx), TIME, [], env=MAP)
     gpu = headless.shared_gpu()
     # cache=False: every pass runs for every subset, nothing is carried from the one before.
     renderer = Subset(gpu, job.scene, job.step, job.knobs, job.size, cache=False)

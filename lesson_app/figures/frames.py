@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lesson_app import headless
+from lesson_app.job import Job
 from lesson_app.renderer import Renderer
 
 TIME = 0.7  # the robot's pose in the walkthrough's pictures, so that both show the same frame
@@ -26,7 +27,7 @@ class FigureContext:
     def frame(self, step: str, scene: str = "default", sets=(), size=None, time: float = TIME):
         """(result, job) of one real frame of `step`; its GL objects are freed afterwards, so
         read what you need inside the `with`."""
-        job = headless.Job.make(step, scene, size or self.size, time, list(sets))
+        job = Job.make(step, scene, size or self.size, time, list(sets))
         gpu = headless.shared_gpu()
         renderer = Renderer(gpu, job.scene, job.step, job.knobs, job.size)
         try:

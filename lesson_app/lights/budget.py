@@ -20,7 +20,7 @@ and it reaches the picture weighted by the share (a light of 1 % and 10 degrees,
 as many faint sharp shadows where one broad soft one belongs (a uniform sky split in pieces).
 But the dimmest lights, together at most HARD_SHARE of the frame's light, are shadowed hard
 whatever their size: what their hard shadows get wrong is bounded by their share, together
-(the dim, scattered lights a real map's split merges, lights/light_groups.py)."""
+(the dim, scattered lights a real map's split merges, lights/environment/light_groups.py)."""
 
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from lesson_app.knobs import KnobValues
 from lesson_app.lights import budget, frustum
-from lesson_app.lights.environment import area_lights
+from lesson_app.lights.environment.lighting import area_lights
 
 
 class FrameLights:

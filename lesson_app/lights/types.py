@@ -247,7 +247,7 @@ class RectLight(Light):
 @dataclass(kw_only=True)
 class EnvironmentLight(Light):
     """Light from every direction, from a map: the environment steps split it into area lights
-    (lights/split.py, lights/environment.py); it is never shaded as it is."""
+    (lights/environment/split.py, lights/environment/lighting.py); it is never shaded as it is."""
 
     map: str = "sky"  # a built-in map's name or an EXR file
     sanitize: bool = False  # NaN/Inf texels become 0 (with a warning), not an error

@@ -13,6 +13,7 @@ import numpy as np
 
 from lesson_app import compare as split_view
 from lesson_app import headless
+from lesson_app.job import Job, check_environment, parse_size
 from lesson_app.errors import LessonError, near_miss
 from lesson_app.renderer import Renderer
 from lesson_app.scene.format import load_scene, with_environment
@@ -26,7 +27,7 @@ DEFAULT_SIZE = "480x270"
 def default_size() -> tuple[int, int]:
     """480 x 270, or LESSON_APP_NOTEBOOK_SIZE (`WxH`): the tests run every notebook at 160 x 90,
     and a student on a slow laptop can do the same without editing a notebook."""
-    return headless.parse_size(os.environ.get("LESSON_APP_NOTEBOOK_SIZE") or DEFAULT_SIZE)
+    return parse_size(os.environ.get("LESSON_APP_NOTEBOOK_SIZE") or DEFAULT_SIZE)
 
 
 # A preview's frame while the mouse moves: five frames a second, what a drag in a browser needs
@@ -59,10 +60,10 @@ class Live:
         if env is not None:
             the_scene = with_environment(the_scene, env)
         if any("split" in s.passes for s in self.steps):
-            headless.check_environment(the_scene)
+            check_environment(the_scene)
         self.scene = own_camera(the_scene)
         self.orbit = Orbit(self.scene.camera)
-        self.size = headless.parse_size(size if size is not None else default_size())
+        self.size = parse_size(size if size is not None else default_size())
         self.time = float(time)
         self.split = float(split)
         gpu = headless.shared_gpu()
@@ -136,7 +137,7 @@ class Live:
             r.size, r.light_limit = level.size(self.size), level.lights
             r.hold_frusta = not level.full  # the maps stay while the camera moves
             start = time.perf_counter()
-            job = headless.Job(step, self.scene, kv, r.size, self.time)
+            job = Job(step, self.scene, kv, r.size, self.time)
             results.append(headless.render(job, gpu, r))
             self.preview.learn(step.id, level, results[-1].frame, time.perf_counter() - start,
                                r.lights_offered)

@@ -35,7 +35,7 @@ class PassContext:
 
     @property
     def env_cache(self):
-        """The environment map's cube texture on the GPU (lights/environment.py)."""
+        """The environment map's cube texture on the GPU (lights/environment/lighting.py)."""
         return self._renderer.env_cache
 
     @property

@@ -7,27 +7,27 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from lesson_app.lights.environment import split_borders
-from lesson_app.lights.split import SPLITS
-from lesson_app.lights.split_store import folder
+from lesson_app.lights.environment.lighting import split_borders
+from lesson_app.lights.environment.split import SPLITS
+from lesson_app.lights.environment.split_store import folder
 from lesson_app.passes.base import Pass
 
-# The knobs the split and its grouping read (lights/split.py, lights/light_groups.py).
+# The knobs the split and its grouping read (lights/environment/split.py, lights/environment/light_groups.py).
 SPLIT_KNOBS = ("threshold", "splitter", "rest_share", "max_lights", "merge_error", "cut_error")
 
 
 @dataclass
 class EnvironmentSplit:
     """The split pass's output: the map, its split into area lights, and the split's lights
-    sized by what they buy (lights/light_groups.py LightGroups)."""
+    sized by what they buy (lights/environment/light_groups.py LightGroups)."""
 
-    map: object  # lights/envmap.py EnvMap
-    split: object  # lights/split.py Split
-    groups: object  # lights/light_groups.py LightGroups
+    map: object  # lights/environment/envmap.py EnvMap
+    split: object  # lights/environment/split.py Split
+    groups: object  # lights/environment/light_groups.py LightGroups
 
 
 class SplitPass(Pass):
-    """The environment light's map cut into area lights (lights/split.py, once per map,
+    """The environment light's map cut into area lights (lights/environment/split.py, once per map,
     threshold and splitter, kept across renderers and on disk) and grouped (merged, cut)."""
 
     def __init__(self):

@@ -35,7 +35,7 @@ def _scene_file(job) -> Path | None:
 
 
 def _environments(job) -> list | None:
-    from lesson_app.lights.envmap import BUILTINS
+    from lesson_app.lights.environment.envmap import BUILTINS
 
     light = job.scene.environment_light()
     if light is None:

@@ -11,7 +11,7 @@ import numpy as np
 
 from lesson_app.errors import LessonError
 from lesson_app.images import read_exr
-from lesson_app.lights.envmap import face_directions
+from lesson_app.lights.environment.envmap import face_directions
 from lesson_app.reference.record import PREFIX
 from lesson_app.reference.raycast import occluded, occluders, visibility
 from lesson_app.renderer import Renderer

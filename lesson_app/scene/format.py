@@ -25,7 +25,7 @@ from pyrr import matrix44
 from lesson_app import inputs, resources
 from lesson_app.errors import LessonError, near_miss
 from lesson_app.lights import frustum
-from lesson_app.lights.envmap import BUILTINS as ENV_BUILTINS
+from lesson_app.lights.environment.envmap import BUILTINS as ENV_BUILTINS
 from lesson_app.lights.types import LIGHT_CLASSES, LIGHT_TYPES, EnvironmentLight, Light
 from lesson_app.lights.volumes import bounds_of, scene_boxes
 from lesson_app.scene import meshes, robot

@@ -5,7 +5,7 @@ the same Renderer the headless path uses.
     display.py    the glfw window, its OpenGL core context (4.3, else 4.1, else 3.3), its title
     session.py    what is chosen: steps, knob values, split view, clock
     sides.py      the renderers on screen (left, and right in the split view) and their last frames
-    input.py      what each key does; the knobs' own shortcuts; the glfw callbacks that act on them
+    events.py     what each key does; the knobs' own shortcuts; the glfw callbacks that act on them
     scheduler.py  when to draw and at what level; when input makes a frame in progress stale
     preview.py    previews while the view moves: the resolution and lights that keep 10 frames/s
     reload.py     shader and step files edited while the window runs: recompiled, read again

@@ -22,7 +22,7 @@ from lesson_app.steps import read_steps
 from lesson_app.window.camera import Orbit, own_camera
 from lesson_app.window.capture import Screenshots
 from lesson_app.window.display import Display, Title
-from lesson_app.window.input import Input
+from lesson_app.window.events import Input
 from lesson_app.window.layout import Layout
 from lesson_app.window.panel import Note, Panel
 from lesson_app.window.present import Presenter

@@ -10,7 +10,7 @@ import time
 from imgui_bundle import imgui
 
 from lesson_app.knobs import Knob
-from lesson_app.window.input import KEYS
+from lesson_app.window.events import KEYS
 
 WIDTH = 440  # the longest step title, and a knob's label beside its widget, at 1280 x 720
 STEP_COLUMNS = 3  # the steps as a grid of "N id" (titles in the tooltips): a dozen in 4 rows

@@ -43,9 +43,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from lesson_app.errors import LessonError, near_miss
-from lesson_app.lights import split_store
-from lesson_app.lights.cube import texel_directions
-from lesson_app.lights.envmap import LUMINANCE, EnvMap
+from lesson_app.lights.environment import split_store
+from lesson_app.lights.environment.cube import texel_directions
+from lesson_app.lights.environment.envmap import LUMINANCE, EnvMap
 
 SPLITTERS = ("greedy", "median_cut")
 
@@ -90,7 +90,7 @@ def check_threshold(t, label: str = "threshold") -> float:
 class SplitCache:
     """Splits kept per (map, threshold, splitter), the most recent 32: a split is the
     pre-computation, done once while the map and its knobs stay, however many frames use it;
-    and on disk between commands (lights/split_store.py), by the map's content and the settings.
+    and on disk between commands (lights/environment/split_store.py), by the map's content and the settings.
     `computed` counts the splits actually made (what the pass graph reports as ran or cached)."""
 
     SIZE = 32
@@ -411,6 +411,6 @@ def to_json(split: Split) -> dict:
 
 
 def save_png(path, env: EnvMap, split: Split) -> None:
-    from lesson_app.lights.split_picture import save
+    from lesson_app.lights.environment.split_picture import save
 
     save(path, env, split)

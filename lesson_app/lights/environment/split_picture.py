@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lesson_app.lights.envmap import LUMINANCE, EnvMap, cube_cross
+from lesson_app.lights.environment.envmap import LUMINANCE, EnvMap, cube_cross
 
 OUTLINE = np.array([255, 96, 0], np.uint8)  # seen on black and on white alike
 _OUTSIDE = -1  # the cross's empty cells

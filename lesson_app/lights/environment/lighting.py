@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 
-from lesson_app.lights.envmap import load_env
-from lesson_app.lights.light_groups import LightGroups, group
+from lesson_app.lights.environment.envmap import load_env
+from lesson_app.lights.environment.light_groups import LightGroups, group
 from lesson_app.lights.types import DirectionalLight, EnvironmentLight
 
 # A small bright spot and a soft box: sharp and broad soft shadows in one picture (skies.py).
@@ -30,7 +30,7 @@ class EnvironmentCache:
 
     def groups(self, split, env, values: dict) -> LightGroups:
         """The split's lights sized by what they buy where the step has the knobs
-        (lights/light_groups.py: `rest_share` and its kin merge the dim ones, `cut_error` cuts
+        (lights/environment/light_groups.py: `rest_share` and its kin merge the dim ones, `cut_error` cuts
         the wide bright ones), else every light of the split on its own."""
         key = (float(values.get("rest_share", 0.0)), int(values.get("max_lights", len(split.lights))),
                float(values.get("merge_error", 0.0)), float(values.get("cut_error", 0.0)))
@@ -79,7 +79,7 @@ class EnvironmentCache:
 def split_borders(split, size: int, lights: list | None = None) -> np.ndarray:
     """(6, n, n) with 1 on the texels along each rectangle's edge, for the split overlay: the
     split's lights, or `lights` (rectangles of its faces: the lights a frame draws, its wide
-    bright ones cut, lights/light_groups.py)."""
+    bright ones cut, lights/environment/light_groups.py)."""
     mask = np.zeros((6, size, size), np.float32)
     for light in split.lights if lights is None else lights:
         x0, y0, x1, y1 = split.rect_on(light, size)
@@ -90,7 +90,7 @@ def split_borders(split, size: int, lights: list | None = None) -> np.ndarray:
 
 
 def area_lights(env_light: EnvironmentLight, lights: list) -> list[DirectionalLight]:
-    """The split's lights (or their groups, lights/light_groups.py) as distant area lights, each
+    """The split's lights (or their groups, lights/environment/light_groups.py) as distant area lights, each
     a uniform disc (spherical cap) of the same solid angle Omega around its direction: angular radius sigma with
     Omega = 2 pi (1 - cos sigma). The shader integrates its cosine exactly, horizon clipping
     included (glsl/common/light_pass.glsl, cap_irradiance), so a wide light that straddles a

@@ -24,7 +24,7 @@ from functools import lru_cache
 import numpy as np
 
 from lesson_app.errors import LessonError
-from lesson_app.lights.cube import (BUILTINS, EnvMap, face_directions, rect_solid_angle,
+from lesson_app.lights.environment.cube import (BUILTINS, EnvMap, face_directions, rect_solid_angle,
                                       texel_directions, texel_solid_angles, unknown_map)
 
 MAX_SIZE = 1024

@@ -1,5 +1,5 @@
-"""Environment maps: the built-in maps (lights/skies.py) and OpenEXR files (lights/envfile.py),
-loaded and written; what a map is, its cube convention and texel geometry, is lights/cube.py's
+"""Environment maps: the built-in maps (lights/environment/skies.py) and OpenEXR files (lights/environment/envfile.py),
+loaded and written; what a map is, its cube convention and texel geometry, is lights/environment/cube.py's
 (its names are also importable from here).
 
 Files (OpenEXR; RGB or RGBA, half or float; alpha is ignored):
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from lesson_app.lights import envfile, skies
-from lesson_app.lights.cube import (
+from lesson_app.lights.environment import envfile, skies
+from lesson_app.lights.environment.cube import (
     BUILTINS,
     EnvMap,
     FACE_FILES,

@@ -18,7 +18,7 @@ import OpenEXR
 from lesson_app import input_files
 from lesson_app.errors import LessonError, warn
 from lesson_app.images import atomic_write, check_writable, quiet_stderr
-from lesson_app.lights.cube import BUILTINS, FACE_FILES, FACE_ORDER, EnvMap, latlong_to_cube, unknown_map
+from lesson_app.lights.environment.cube import BUILTINS, FACE_FILES, FACE_ORDER, EnvMap, latlong_to_cube, unknown_map
 from lesson_app.resources import display_path
 
 _FACE_NAMES = {name.lower(): i for names in (FACE_FILES, FACE_ORDER) for i, name in enumerate(names)}

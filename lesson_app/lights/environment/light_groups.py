@@ -2,7 +2,7 @@
 each on its own, and the many that carry little are merged into a few large lights.
 
 Why: a real map's many small bright texels (windows, lamps, a sun's halo) become hundreds of
-the greedy split's lights (lights/split.py), most of them carrying a fraction of a per cent of
+the greedy split's lights (lights/environment/split.py), most of them carrying a fraction of a per cent of
 the energy, each with its own shadow passes. A split of no more than `max_lights` lights is drawn
 as it is. Of a larger one, sorted by energy, the lights are kept one by one until the rest
 carries under `rest_share` of the map's energy, at most half of `max_lights` of them; the rest
@@ -13,7 +13,7 @@ cost seconds. Nothing is lost or counted twice: a group's energy is the sum of i
 so the kept lights, the groups and the split's black rectangles still hold the map's energy.
 
 A group's light is a uniform cap (the shape every environment light is drawn as,
-lights/environment.py area_lights) that matches the group's first moment: a cap of half angle
+lights/environment/lighting.py area_lights) that matches the group's first moment: a cap of half angle
 sigma and energy E, seen from a surface wholly above its horizon, gives the irradiance
 E (1 + cos sigma) / 2 (n . w) / pi, and its members give n . sum_i E_i r_i / pi, r_i a member's own
 mean direction ((1 + cos sigma_i) / 2 times its axis). So the cap's axis is the direction of
@@ -40,7 +40,7 @@ says that a light carrying much of the energy over a wide cone is drawn badly by
 shadow. Under the built-in `studio` map the split's two soft boxes carry 89 % of the light at
 21 and 36 degrees; their shadows lit the contact under a mesh (the teapot's round base, Spot's
 hooves) where the truth is dark: 20 to 27 % of the true umbra leaked. So a light of the split
-whose weight is over `cut_error` is cut in two at its texels' energy median (lights/split.py
+whose weight is over `cut_error` is cut in two at its texels' energy median (lights/environment/split.py
 cut_light), and again, until none is: the halves are lights of the map like the split's (their
 energies add up to the light's), narrower and each with half the share. At 0.04 the two boxes
 become six lights, and the leak falls to 6 and 1 % (docs/environment.md)."""
@@ -54,7 +54,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lesson_app.lights.envmap import LUMINANCE
+from lesson_app.lights.environment.envmap import LUMINANCE
 
 
 @dataclass
@@ -73,7 +73,7 @@ class LightGroups:
     """The lights a frame is lit by: `own` (the split's, shadowed each on its own, brightest
     first) and `merged` (the rest's groups); `split` is the split they come from."""
 
-    split: object  # lights/split.py Split
+    split: object  # lights/environment/split.py Split
     own: list  # [AreaLight]
     merged: list = field(default_factory=list)  # [MergedLight]
     cut: tuple = (0, 0)  # (the split's wide bright lights cut, the lights they became)
@@ -148,7 +148,7 @@ def _weight(share: float, cos_sigma: float) -> float:
 def _cut_wide(env, split, own: list, total: float, most: float) -> tuple[list, tuple]:
     """The lights with their wide bright ones cut (the largest weight first) until every
     weight is at most `most`, brightest first; and (lights cut, the lights they became)."""
-    from lesson_app.lights.split import cut_light, split_face
+    from lesson_app.lights.environment.split import cut_light, split_face
 
     ties = itertools.count()  # the heap's order: weight, then the order the lights came in
 

@@ -1,5 +1,5 @@
 """Splits kept on disk between commands: the split is the pre-computation of the environment
-steps (lights/split.py), a few seconds for a real map's thousands of texels a face, the same
+steps (lights/environment/split.py), a few seconds for a real map's thousands of texels a face, the same
 for every command that renders it. Each is a file in the user's cache folder, named by a hash
 of the map's texels (its content, whatever the file is called or where it lies) and the split's
 settings (threshold, splitter, face size) and this format's version: a changed file or setting

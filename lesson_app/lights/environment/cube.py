@@ -1,5 +1,5 @@
 """Environment maps on the CPU: the cube the split works on (docs/lecture.md, slide 2.2) and its
-texel geometry. lights/envmap.py loads and writes them (built-in maps, OpenEXR files).
+texel geometry. lights/environment/envmap.py loads and writes them (built-in maps, OpenEXR files).
 
 Cube convention: OpenGL's, so that `faces[i]` uploads as it is to GL cube face i (row 0 is the
 first row uploaded). With s = 2 (col + 0.5) / n - 1 and t = 2 (row + 0.5) / n - 1 the texel's
