@@ -105,7 +105,7 @@ def test_no_private_attribute_is_read_from_outside_its_class():
 def test_the_tests_read_no_private_name_of_the_project():
     """The tests use the project as its modules offer it: no `module._name` or `obj._name` but on
     self and cls, and the standard library's own that have no public form (os._exit after a
-    fork; argparse's list of a parser's actions)."""
+    fork; argparse's list of a parser's actions); no `from lesson_app... import _name`."""
     stdlib = {"_exit", "_actions", "_SubParsersAction"}
     found = []
     for path in sorted(Path(__file__).parent.glob("*.py")):
@@ -113,6 +113,9 @@ def test_the_tests_read_no_private_name_of_the_project():
             if (isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")
                     and node.attr not in stdlib
                     and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))):
+                found.append(f"{path.name}:{node.lineno}: {ast.unparse(node)}")
+            if (isinstance(node, ast.ImportFrom) and (node.module or "").startswith("lesson_app")
+                    and any(a.name.startswith("_") for a in node.names)):
                 found.append(f"{path.name}:{node.lineno}: {ast.unparse(node)}")
     assert found == []
 

@@ -131,13 +131,13 @@ def test_a_group_gives_its_members_unshadowed_irradiance_exactly(name):
 
 
 def test_a_group_of_one_light_is_that_light():
-    from lesson_app.lights.environment.light_groups import _Tables
+    from lesson_app.lights.environment.light_groups import LightTables
 
     split = _split(_random_map())
     i = max(range(len(split.lights)), key=lambda i: split.lights[i].solid_angle)
     a = split.lights[i]
     lum = np.array([float(b.energy @ LUMINANCE) for b in split.lights])
-    m = _Tables(split.lights, lum, float(lum.sum())).merge((i,))
+    m = LightTables(split.lights, lum, float(lum.sum())).merge((i,))
     assert np.allclose(m.direction, a.direction, atol=1e-12)
     assert m.solid_angle == pytest.approx(a.solid_angle, rel=1e-9)
     assert np.allclose(m.energy, a.energy) and np.allclose(m.radiance, a.radiance, rtol=1e-9)

@@ -79,15 +79,17 @@ def test_a_sun_of_angular_size(gpu, tmp_path, step):
     assert hard["shadow_rmse"] > 2 * f["shadow_rmse"], (hard, f)
 
 
-def _receiver_plane(frame, light, P, N, d):
+def _receiver_plane(frame, light, P, N, d, depth_bias, n_map):
     """As glsl/11_pcss/visibility.frag's receiver_at: the depth of each point's tangent plane
-    where the light's ray through a texel's centre meets it, minus the bias the point has."""
+    where the light's ray through a texel's centre meets it, minus the bias the point has (its
+    one texel's, at most 4 texels' depth past the constant: receiver_plane.glsl's
+    plane_test_bias)."""
     fr = frame.frusta[light]
     Pv = np.c_[P, np.ones(len(P))] @ fr.view
     Pv = Pv[:, :3] / Pv[:, 3:]
     Nv = N @ fr.view[:3, :3]
     own = fr.depth(P)
-    bias = own - d
+    bias = np.minimum(own - d, depth_bias + 4.0 * fr.texel_world(P, n_map) / (fr.far - fr.near))
     unproject = np.linalg.inv(fr.proj)
 
     def at(texels, n):
@@ -140,7 +142,8 @@ def test_pcss_blocker_average_against_numpy(gpu):
         z = np.full(len(p), -1.0)
         z[inside] = zmap[t[inside, 1], t[inside, 0]]
         z[z >= 1.0] = -1.0  # the cleared map: no caster
-        plane = _receiver_plane(frame, "key", pos[pix:pix + 1], nrm[pix:pix + 1], d[pix:pix + 1])(p, n)
+        plane = _receiver_plane(frame, "key", pos[pix:pix + 1], nrm[pix:pix + 1], d[pix:pix + 1],
+                                k["depth_bias"], n)(p, n)
         if (np.abs(z - plane) < 1e-4).any():
             return None  # a tie float32 may decide the other way
         blocker = (z >= 0) & (z < plane)  # outside the map or no caster: no blocker

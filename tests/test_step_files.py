@@ -66,7 +66,7 @@ def test_drop_removes_an_inherited_knob_and_refuses_an_unknown_one(tmp_path):
 
 
 def test_shipped_steps_have_unique_keys_that_no_window_key_shadows():
-    from lesson_app.window.events import _FIXED, action
+    from lesson_app.window.events import FIXED_KEYS, action
 
     for step in all_steps():
         keys = [k.key.upper() for k in step.knobs.values() if k.key]
@@ -76,7 +76,7 @@ def test_shipped_steps_have_unique_keys_that_no_window_key_shadows():
                 import glfw
 
                 code = getattr(glfw, f"KEY_{knob.key.upper()}")
-                assert code not in _FIXED, (step.id, knob.name)
+                assert code not in FIXED_KEYS, (step.id, knob.name)
                 assert action(code, 0, step.knobs) == ("knob", knob.name, 1)
 
 

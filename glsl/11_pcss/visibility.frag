@@ -53,7 +53,7 @@ float g_own_depth, g_bias;
 void set_receiver(Surface s, ShadowCoord c) {
     set_receiver_plane(s);
     g_own_depth = light_depth(s.position);
-    g_bias = g_own_depth - c.d;  // the constant and one texel's slope-scaled bias
+    g_bias = plane_test_bias(s, c);  // common/receiver_plane.glsl
 }
 
 float receiver_at(vec2 texel) {

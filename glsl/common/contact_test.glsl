@@ -6,14 +6,6 @@
 // receiver: the farther ones are the filtered test's, with their soft penumbrae.
 uniform int u_contact_texels;  // the exact test's reach; 0: the filtered test alone
 
-// The most slope-scaled bias the exact test takes, in texels' depth. The receiver's plane
-// follows its slope already; what the bias is for is a curved receiver's departure from its
-// plane within a texel or so (at 2, a step 6 mesh's lit surface darkens: Spot's shadow RMSE
-// 0.049 to 0.056 at 96 x 72). Uncapped, at a grazing light one texel's slope bias is 29 texel
-// widths of depth (2 degrees) and hides a blocker standing on the ground: the 2-degree cube's
-// contact leaked 4.5 % of its umbra, shadow RMSE 0.086 (step 4, 96 x 72); capped, 0.4 %, 0.049.
-const float CONTACT_BIAS_TEXELS = 4.0;
-
 // (2r + 1)^2 samples about the point's position c a texel apart, r = contact_texels, or nearer along a side where
 // the receiver's plane (slope: its fall per texel) falls by more than `close_fall` across a
 // texel: at a grazing light one texel spans 29 of its widths of ground (at 2 degrees), and a
@@ -28,10 +20,9 @@ float contact_visibility(Surface s, ShadowCoord c, vec2 slope, float gap, float 
     // grazing light) is no blocker of it, wherever the plane runs. A texel at the cleared 1
     // holds no caster (the ground past the far plane). The close blockers are those within
     // `gap` in front of the receiver less one texel's bias (c.d, where the filtered test's
-    // receiver sits); the test itself takes that bias only up to CONTACT_BIAS_TEXELS texels' depth.
+    // receiver sits); the test itself takes plane_test_bias (common/receiver_plane.glsl).
     float own = light_depth(s.position), bias = own - c.d;  // c: shadow_coord(s, 0.0)
-    float test_bias = min(bias, u_depth_bias + CONTACT_BIAS_TEXELS * texel_world(s.position)
-                                                / (u_light_far - u_light_near));
+    float test_bias = plane_test_bias(s, c);
     float lit = 0.0;
     for (int dy = -r; dy <= r; ++dy)
         for (int dx = -r; dx <= r; ++dx) {

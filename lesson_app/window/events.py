@@ -26,7 +26,8 @@ KEYS = (
     ("Esc", "quit"),
 )
 
-_FIXED = {
+# The window's own keys, which no step's knob shortcut may take (tests/test_step_files.py).
+FIXED_KEYS = {
     glfw.KEY_LEFT: ("step_by", -1), glfw.KEY_RIGHT: ("step_by", 1),
     glfw.KEY_PAGE_UP: ("step_by", -1), glfw.KEY_PAGE_DOWN: ("step_by", 1),
     glfw.KEY_C: ("split",), glfw.KEY_SPACE: ("pause",), glfw.KEY_R: ("reload",),
@@ -34,17 +35,17 @@ _FIXED = {
     glfw.KEY_EQUAL: ("ui_scale", 1), glfw.KEY_KP_ADD: ("ui_scale", 1),
     glfw.KEY_MINUS: ("ui_scale", -1), glfw.KEY_KP_SUBTRACT: ("ui_scale", -1), glfw.KEY_ESCAPE: ("quit",),
 }
-_FIXED.update({getattr(glfw, f"KEY_{n}"): ("step", n) for n in range(1, 10)})
-_FIXED.update({getattr(glfw, f"KEY_KP_{n}"): ("step", n) for n in range(1, 10)})
-_FIXED.update({glfw.KEY_0: ("step", 10), glfw.KEY_KP_0: ("step", 10)})  # the key after 9
+FIXED_KEYS.update({getattr(glfw, f"KEY_{n}"): ("step", n) for n in range(1, 10)})
+FIXED_KEYS.update({getattr(glfw, f"KEY_KP_{n}"): ("step", n) for n in range(1, 10)})
+FIXED_KEYS.update({glfw.KEY_0: ("step", 10), glfw.KEY_KP_0: ("step", 10)})  # the key after 9
 # Steps past the tenth: Left / Right (Page Up / Page Down) from any of the ten.
 
 
 def action(key: int, mods: int, knobs: dict[str, Knob]) -> tuple | None:
     """The action of a key press: a fixed key, else the shortcut of one of `knobs` (the shown
     steps'); a step's shortcut never shadows a fixed key. Shift steps a knob backwards."""
-    if key in _FIXED:
-        return _FIXED[key]
+    if key in FIXED_KEYS:
+        return FIXED_KEYS[key]
     for knob in knobs.values():
         if knob.key and getattr(glfw, f"KEY_{knob.key.upper()}", None) == key:
             return ("knob", knob.name, -1 if mods & glfw.MOD_SHIFT else 1)

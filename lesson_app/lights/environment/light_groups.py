@@ -128,7 +128,7 @@ def group(split, rest_share: float, max_lights: int, merge_error: float, cut_err
         rest = np.concatenate([np.cumsum(lum[order][::-1])[::-1], [0.0]]) / total
         most = max(int(max_lights), 1)
         keep = min(int(np.argmax(rest < rest_share)), most // 2)
-        tables = _Tables(lights, lum, total)
+        tables = LightTables(lights, lum, total)
         groups = tables.median_cut(order[keep:], float(merge_error), max(most - keep, 1))
         if len(groups) < len(lights) - keep:  # merging makes fewer lights
             own, merged = own[:keep], [tables.merge(g) for g in groups]
@@ -177,7 +177,7 @@ def _cut_wide(env, split, own: list, total: float, most: float) -> tuple[list, t
     return out, (len(cut), sum(1 for it in items if it[2] in cut))
 
 
-class _Tables:
+class LightTables:
     """Each light's luminance energy E_i and mean direction r_i (as arrays), for the groups'
     moments."""
 
