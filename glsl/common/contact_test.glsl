@@ -18,11 +18,13 @@ float contact_visibility(Surface s, ShadowCoord c, vec2 slope, float gap, float 
     // Each texel against the receiver's plane there (step 11's test), but never deeper than the
     // point itself: a neighbour's texel behind the point (a wall the ground runs into, seen at a
     // grazing light) is no blocker of it, wherever the plane runs. A texel at the cleared 1
-    // holds no caster (the ground past the far plane). The close blockers are those within
-    // `gap` in front of the receiver less one texel's bias (c.d, where the filtered test's
-    // receiver sits); the test itself takes plane_test_bias (common/receiver_plane.glsl).
+    // holds no caster (the ground past the far plane). Less one texel's bias (c.d, where the
+    // filtered test's receiver sits), whole: capped as PCSS's is (common/receiver_plane.glsl,
+    // plane_test_bias), the post's foot at 3 degrees came right (`grazing_post`, step 4's shadow
+    // RMSE 0.113 to 0.088) but the robot's curved parts in step 6's frame shadowed themselves
+    // (the bench frame's RMSE of V at 8 lights 0.050 to 0.063; at a cap of 8 texels 0.108 on
+    // the post): no cap served both, and the step the lecture ends with keeps the whole bias.
     float own = light_depth(s.position), bias = own - c.d;  // c: shadow_coord(s, 0.0)
-    float test_bias = plane_test_bias(s, c);
     float lit = 0.0;
     for (int dy = -r; dy <= r; ++dy)
         for (int dx = -r; dx <= r; ++dx) {
@@ -30,7 +32,7 @@ float contact_visibility(Surface s, ShadowCoord c, vec2 slope, float gap, float 
             float z = texelFetch(u_shadow_map, q, 0).r;
             vec2 plane = plane_depth(vec2(q) + 0.5, size);
             float receiver = (plane.y > 0.0) ? min(plane.x, own) : own;
-            lit += (z >= 1.0 || z < receiver - bias - gap) ? 1.0 : shadow_test(receiver - test_bias, z);
+            lit += (z >= 1.0 || z < receiver - bias - gap) ? 1.0 : shadow_test(receiver - bias, z);
         }
     return lit / float((2 * r + 1) * (2 * r + 1));
 }

@@ -7,14 +7,12 @@
 vec3 g_plane_point, g_plane_normal;  // the light's view space
 mat4 g_unproject;  // clip to the light's view space (its window may be off the axis)
 
-// The bias of an exact test against the plane: the constant, and one texel's slope-scaled bias
-// only up to this many texels' depth. The plane follows the receiver's slope already; what the
-// slope bias is for is a curved receiver's departure from its plane within a texel or so (at
-// 2 texels a step 6 mesh's lit surface darkens: Spot's shadow RMSE 0.049 to 0.056 at 96 x 72).
-// Uncapped, at a grazing light one texel's slope bias is 19 texel widths of depth at 3 degrees
-// and hides a blocker standing on the ground (`grazing_post`: step 4 shadow RMSE 0.113, PCSS
-// 0.103 at 192 x 144; capped, 0.087 and 0.068; `grazing_2`'s cube 0.074 and 0.076 to 0.054 and
-// 0.032).
+// The bias of PCSS's exact test against the plane (glsl/11_pcss): the constant, and one
+// texel's slope-scaled bias only up to this many texels' depth. The plane follows the
+// receiver's slope already; what the slope bias is for is a curved receiver's departure from
+// its plane within a texel or so. Uncapped, at a grazing light one texel's slope bias is 19
+// texel widths of depth at 3 degrees and hides a blocker standing on the ground (`grazing_post`:
+// shadow RMSE 0.103 uncapped, 0.068 capped at 192 x 144; `grazing_2`'s cube 0.076 and 0.032).
 const float PLANE_BIAS_TEXELS = 4.0;
 
 float plane_test_bias(Surface s, ShadowCoord c) {  // c: shadow_coord(s, 0.0)

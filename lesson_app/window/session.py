@@ -149,15 +149,6 @@ class Session:
                 and other.knobs[name].default == step.knobs[name].default
                 and other.knobs[name].type == step.knobs[name].type)
 
-    def apply_preset(self, step: Step, preset: str) -> None:
-        for name, value in step.presets[preset].values.items():
-            self.set_knob(step, name, value)
-
-    def reset_knobs(self, step: Step) -> None:
-        """The step's own defaults, in place (its renderer holds these values)."""
-        for name, knob in step.knobs.items():
-            self.set_knob(step, name, knob.default)
-
     # -- step files edited while the window runs ---------------------------------------------------
     def replace_steps(self, steps) -> None:
         """Steps read again from their files: the same steps chosen (by id), each keeping the
