@@ -162,15 +162,6 @@ class Renderer:
     def effective_light(self, light):
         return self.lights.effective(light, self.knobs)
 
-    def brightest_lights(self, lights: list) -> list:
-        return self.lights.brightest(lights)
-
-    def light_budget(self, lights: list) -> list:
-        return self.lights.budget(lights, self.knobs)
-
-    def frusta(self, lights: list, camera: np.ndarray) -> dict:
-        return self.lights.frusta(lights, camera)
-
     def knobs_for(self, light) -> KnobValues:
         """The knob values a light's passes read: the step's, or the light's own settings from
         this frame's budget (lights/frame_lights.py)."""
