@@ -19,12 +19,12 @@ _SHEXP_SHARP = ("a few harmonics hold no light a few degrees wide: the {} each c
 _MOMENTS = ("the blocker depth from four moments, the lit share placed at the receiver: too deep where "
             "lit texels lie behind it, and no estimate tried was better on every scene (docs/soft_shadows.md)")
 KNOWN = {
-    ("grazing_fence", "moment_soft", "shadow_rmse"): (0.1822, _MOMENTS),
+    ("grazing_fence", "moment_soft", "shadow_rmse"): (0.1821, _MOMENTS),
     ("grazing_fence", "csm", "leak"): (0.7245, _CSM_LEAK + " (a board nearly edge-on, 2.5 degrees)"),
     ("grazing_fence", "filter_size", "shadow_rmse"): (
-        0.1302, "a board nearly edge-on to a 2.5-degree light: the contact test's neighbour texels hold its "
-                "side at the ground point's own depth and shadow the ground beside it (with the whole "
-                "one-texel bias its near end's shadow was lit instead: 0.123, leak 7.1 %; docs/accuracy.md)"),
+        0.1066, "a board nearly edge-on to a 2.5-degree light: its lit side near the foot goes grey, the "
+                "filtered search counting the ground in front of the foot (below the point in the map) as "
+                "blockers, which no ray to the light meets (without those pixels 0.098; 0.082 at 192 x 144)"),
     ("grazing_fence", "pcss", "shadow_rmse"): (
         0.1206, "the board's shadow is a strip one or two pixels wide at the quick size, its edges the "
                 "region's pixels (0.081 at 192 x 144)"),
@@ -33,26 +33,26 @@ KNOWN = {
     ("teapot", "shexp", "shadow_rmse"): (0.1127, _SHEXP_SHARP.format("studio's three soft boxes")),
     ("spot", "shexp@stage", "shadow_rmse"): (0.1344, _SHEXP_SHARP.format("stage's spot and soft box")),
     ("teapot", "shexp@stage", "shadow_rmse"): (0.1149, _SHEXP_SHARP.format("stage's spot and soft box")),
-    ("gap_0p5", "moment_soft", "shadow_rmse"): (0.1092, _MOMENTS),
-    ("gap_1", "moment_soft", "shadow_rmse"): (0.0749, _MOMENTS),
-    ("gap_2", "moment_soft", "shadow_rmse"): (0.0389, _MOMENTS),
+    ("gap_0p5", "moment_soft", "shadow_rmse"): (0.059, _MOMENTS),
+    ("gap_1", "moment_soft", "shadow_rmse"): (0.0525, _MOMENTS),
+    ("gap_2", "moment_soft", "shadow_rmse"): (0.0446, _MOMENTS),
     ("grazing_2", "csm", "leak"): (0.2706, _CSM_LEAK),
-    ("grazing_2", "moment_soft", "shadow_rmse"): (0.1261, _MOMENTS),
+    ("grazing_2", "moment_soft", "shadow_rmse"): (0.1248, _MOMENTS),
     ("gap_5", "moment_soft", "shadow_rmse"): (0.0497, _MOMENTS),
     ("grazing_5", "csm", "leak"): (0.1749, _CSM_LEAK),
-    ("grazing_5", "moment_soft", "shadow_rmse"): (0.0618, _MOMENTS),
+    ("grazing_5", "moment_soft", "shadow_rmse"): (0.0593, _MOMENTS),
     ("grazing_10", "csm", "leak"): (0.2476, _CSM_LEAK),
-    ("grazing_10", "moment_soft", "shadow_rmse"): (0.0869, _MOMENTS),
+    ("grazing_10", "moment_soft", "shadow_rmse"): (0.0853, _MOMENTS),
     ("grazing_post", "csm", "leak"): (0.4788, _CSM_LEAK + " (the post's foot, 3 degrees)"),
     ("grazing_post", "csm+contact", "leak"): (0.1236, "the contact preset's 32 terms over ground at 3 degrees: the ground just behind the post's foot lies within a step of it"),
-    ("grazing_post", "moment_soft", "shadow_rmse"): (0.2265, _MOMENTS),
+    ("grazing_post", "moment_soft", "shadow_rmse"): (0.2225, _MOMENTS),
     ("near_light", "moment_soft", "shadow_rmse"): (0.0619, _MOMENTS),
-    ("deep_range", "moment_soft", "shadow_rmse"): (0.7489, "the two spheres near the light, a quarter of the map, cast dark discs where the truth is lit (mean V lit 0.83): their blocker depth from the moments of a search region as wide as the map is placed near the receiver, and their penumbra comes out a few texels wide"),
+    ("deep_range", "moment_soft", "shadow_rmse"): (0.7487, "the two spheres near the light, a quarter of the map, cast dark discs where the truth is lit (mean V lit 0.83): their blocker depth from the moments of a search region as wide as the map is placed near the receiver, and their penumbra comes out a few texels wide"),
     ("thin", "csm+contact", "leak"): (0.2923, "the contact preset's 32 terms do not resolve a 0.7 % plate's gap"),
-    ("thin", "moment_soft", "shadow_rmse"): (0.2736, _MOMENTS),
-    ("spot", "moment_soft", "shadow_rmse"): (0.1115, _MOMENTS),
+    ("thin", "moment_soft", "shadow_rmse"): (0.2712, _MOMENTS),
+    ("spot", "moment_soft", "shadow_rmse"): (0.1087, _MOMENTS),
     ("teapot", "csm", "leak"): (0.1189, _CSM_LEAK + " (the spout and handle against the body)"),
-    ("teapot", "moment_soft", "shadow_rmse"): (0.068, _MOMENTS),
+    ("teapot", "moment_soft", "shadow_rmse"): (0.0667, _MOMENTS),
 }
 
 
