@@ -22,9 +22,9 @@ KNOWN = {
     ("grazing_fence", "moment_soft", "shadow_rmse"): (0.1821, _MOMENTS),
     ("grazing_fence", "csm", "leak"): (0.7245, _CSM_LEAK + " (a board nearly edge-on, 2.5 degrees)"),
     ("grazing_fence", "filter_size", "shadow_rmse"): (
-        0.1066, "a board nearly edge-on to a 2.5-degree light: its lit side near the foot goes grey, the "
-                "filtered search counting the ground in front of the foot (below the point in the map) as "
-                "blockers, which no ray to the light meets (without those pixels 0.098; 0.082 at 192 x 144)"),
+        0.102, "the board's shadow is a strip one or two pixels wide at the quick size, and two thirds of "
+               "the error lie in its near end's penumbra, half a metre to two behind the board, a pixel "
+               "or two of each row (0.076 at 192 x 144)"),
     ("grazing_fence", "pcss", "shadow_rmse"): (
         0.1206, "the board's shadow is a strip one or two pixels wide at the quick size, its edges the "
                 "region's pixels (0.081 at 192 x 144)"),

@@ -44,8 +44,52 @@ def _estimate(d, z, w, Mb):
     return L, np.clip(((w * z).sum() - fz / empty) / L, 0, d) if L != 0 else 0.0
 
 
-def test_blocker_depth_against_numpy(gpu, sets=()):
-    result, job = render("contact", ["shadow_map_size=256", *sets])
+def _penumbra_region(fr, own, z_avg, h, n):
+    """The penumbra's half size in texels for blockers at z_avg (common/area_light.glsl): h (z_r -
+    z_b) / z_b seen from the light's centre on the near plane, n / z_r."""
+    zr = fr.near + (fr.far - fr.near) * own
+    zb = np.maximum(fr.near + (fr.far - fr.near) * z_avg, fr.near)
+    return (h * (zr - zb) / zb * (fr.near / zr))[:, None] / (2 * np.array(fr.half_extent) / n)
+
+
+def _search(k, fr, P, N, uv, own, zmap, idx, r, Mb, M):
+    """The search over boxes of half size r (texels, one row per pixel of idx), as the shader does
+    it: past the fall of the receiver's plane to the box's nearest corner (its own plane
+    excluded), then, where that finds nothing, past a texel's. Per pixel: the share L, z_avg, the
+    true (binary) blockers' mean depth, and whether the first depth found blockers."""
+    n = zmap.shape[0]
+    d_plane, d1 = (own[idx] - k["depth_bias"] - k["slope_bias"] * plane_fall(fr, P[idx], N[idx], uv[idx], reach + 1, n)
+                   for reach in (r, np.ones_like(r)))
+    d_plane, d1 = (fourier.offset_receiver(x, k["offset"], M) for x in (d_plane, d1))
+    u = uv[idx] * n
+    # Near the map's edge the box shrinks about its centre (the shader's inside_radius).
+    c = np.clip(uv[idx], 0, 1) * n
+    rr = np.maximum(np.minimum(r, np.minimum(c, n - c) - 0.5), 0)
+    lo, hi = np.clip(u - rr - 0.5, 0, n), np.clip(u + rr + 0.5, 0, n)
+    wx, wy = _box_weights(lo[:, 0], hi[:, 0], n), _box_weights(lo[:, 1], hi[:, 1], n)
+    out = []
+    for j in range(len(idx)):
+        xs, ys = np.flatnonzero(wx[j]), np.flatnonzero(wy[j])
+        w = np.outer(wy[j, ys], wx[j, xs])
+        w /= w.sum()
+        z = zmap[np.ix_(ys, xs)]
+        d = d_plane[j]
+        L, z_avg = _estimate(d, z, w, Mb)
+        first = L >= 0.02
+        if not first:
+            d = d1[j]
+            L, z_avg = _estimate(d, z, w, Mb)
+        blocker = z < d  # the true, binary blocker indicator
+        out.append((L, z_avg, (w * z * blocker).sum() / max((w * blocker).sum(), 1e-12), first))
+    return tuple(np.array(x) for x in zip(*out))
+
+
+@pytest.mark.parametrize("second_read", [False, True])
+def test_blocker_depth_against_numpy(gpu, second_read, sets=()):
+    """Stage 2, the average blocker depth, is numpy's evaluation of the same expansion over the
+    search region; with the second read (the knob's default), over the penumbra region the
+    first read's z_avg gives (at least a texel, at most the search region)."""
+    result, job = render("contact", ["shadow_map_size=256", f"second_read={str(second_read).lower()}", *sets])
     k = job.knobs
     M, Mb = k["M"], min(k["blocker_M"], k["M"])
     seen, texel, d1, zmap, uv = light_samples(result.frame, "key", k["slope_bias"], k["depth_bias"], 1.0)
@@ -67,48 +111,31 @@ def test_blocker_depth_against_numpy(gpu, sets=()):
     r = plane_limited(r, plane_slope(fr, P, N, uv, n), 2.0 / M)
     lit_or_found = np.abs(r[:, 0] - rx) <= 1e-3 * np.maximum(rx, 1)
     assert lit_or_found.mean() > 0.99, np.abs(r[:, 0] - rx).max()
-    # The search's two receiver depths: past the fall of the receiver's plane to the region's
-    # nearest corner (its own plane excluded), then, where that finds nothing, past a texel's.
-    d_plane, d1 = (own - k["depth_bias"] - k["slope_bias"] * plane_fall(fr, P, N, uv, reach + 1, n)
-                   for reach in (r, np.ones_like(r)))
-    d_plane, d1 = (fourier.offset_receiver(x, k["offset"], M) for x in (d_plane, d1))
-    has = (L_gpu >= 0.02) & lit_or_found  # where the step found blockers and computed z_avg
-    assert has.sum() > 500
-    idx = np.flatnonzero(has)[::3]
-    u = uv[idx] * n
-    # Near the map's edge the box shrinks about its centre (the shader's inside_radius).
-    c = np.clip(uv[idx], 0, 1) * n
-    rr = np.maximum(np.minimum(r[idx], np.minimum(c, n - c) - 0.5), 0)
-    lo, hi = np.clip(u - rr - 0.5, 0, n), np.clip(u + rr + 0.5, 0, n)
-    wx, wy = _box_weights(lo[:, 0], hi[:, 0], n), _box_weights(lo[:, 1], hi[:, 1], n)
-    z_np, z_true, L_np, first = [], [], [], []
-    for j, pix in enumerate(idx):
-        xs, ys = np.flatnonzero(wx[j]), np.flatnonzero(wy[j])
-        w = np.outer(wy[j, ys], wx[j, xs])
-        w /= w.sum()
-        z = zmap[np.ix_(ys, xs)]
-        d = d_plane[pix]
-        L, z_avg = _estimate(d, z, w, Mb)
-        first.append(L >= 0.02)
-        if L < 0.02:
-            d = d1[pix]
-            L, z_avg = _estimate(d, z, w, Mb)
-        L_np.append(L)
-        z_np.append(z_avg)
-        blocker = z < d  # the true, binary blocker indicator
-        z_true.append((w * z * blocker).sum() / max((w * blocker).sum(), 1e-12))
-    z_np, z_true, L_np = map(np.array, (z_np, z_true, L_np))
-    assert 0 < np.mean(first) < 1  # both searches are exercised on this frame
-    # The implementation: the GPU's z_avg is numpy's evaluation of the same expansion.
+    idx = np.flatnonzero(lit_or_found)[::3]
+    L_np, z_np, z_true, first = _search(k, fr, P, N, uv, own, zmap, idx, r[idx], Mb, M)
+    assert 0 < np.mean(first) < 1  # both receiver depths are exercised on this frame
+    if second_read:
+        # Read again where the first read found blockers: over their penumbra's own region.
+        found = L_np >= 0.02
+        r2 = np.clip(_penumbra_region(fr, own[idx], z_np, h, n), 1.0, r[idx])
+        L2, z2, t2, _ = _search(k, fr, P, N, uv, own, zmap, idx, r2, Mb, M)
+        L_np, z_np, z_true = (np.where(found, b, a) for a, b in ((L_np, L2), (z_np, z2), (z_true, t2)))
+        assert (r2[found] < r[idx][found] - 1).mean() > 0.5  # a smaller box than the search's
+    has = L_np >= 0.02  # where the step found blockers and computed z_avg
+    assert has.sum() > 150
+    # The implementation: the GPU's share and z_avg are numpy's evaluation of the same expansion.
     assert np.abs(L_gpu[idx] - L_np).max() <= 1e-3
-    assert np.abs(z_gpu[idx] - z_np).max() <= 1e-3
+    assert np.abs(z_gpu[idx][has] - z_np[has]).max() <= 1e-3
     # The approximation: close to the true blocker average where there is a real blocker (at
     # [w * f_bar] up to 0.09 a few texels just in front of the receiver count as part blockers
     # through the series' smooth step, and the binary average has none or few to compare with).
+    # Over the second read's box, a few texels wide, a pixel in a hundred has a box whose true
+    # blockers are one or two texels and the series' part blockers outweigh them.
     real = L_np > 0.1
     err = np.abs(z_np - z_true)[real]
-    assert real.sum() > 200
-    assert err.max() <= 0.035, np.percentile(err, [50, 90, 99, 100])
+    assert real.sum() > 60
+    assert np.mean(err > 0.035) <= (0.03 if second_read else 0.0), np.percentile(err, [50, 90, 99, 100])
+    assert np.median(err) <= 0.005, np.percentile(err, [50, 90, 99, 100])
 
 
 def test_against_embree_on_contact(gpu):
@@ -141,12 +168,15 @@ def _penumbra_widths(result, xs):
 def test_penumbra_widens_away_from_the_contact(gpu, tmp_path):
     scene = top_down_scene(tmp_path)
     result, _ = render(str(scene), ["shadow_map_size=512"], size=(320, 320))
-    widths = _penumbra_widths(result, [0.55, 0.9, 1.3, 1.8])
-    assert (np.diff(widths) > 0).all(), widths
-    # and so does the truth
+    xs = [0.55, 0.9, 1.3, 1.8]
+    widths = _penumbra_widths(result, xs)
     job = headless.Job.make("filter_size", str(scene), (320, 320), 0.0, ["shadow_map_size=512"])
-    truth_w = _penumbra_widths(type("R", (), {"outputs": reference(job, gpu, samples=64)})(), [0.55, 0.9, 1.3, 1.8])
-    assert (np.diff(truth_w) > 0).all(), truth_w
+    truth_w = _penumbra_widths(type("R", (), {"outputs": reference(job, gpu, samples=64)})(), xs)
+    # Wider from the contact to the far end, as the truth's; and at each line within 15 % of it
+    # (between 0.9 and 1.3 m the truth's width grows by 2 % only).
+    for w in (widths, truth_w):
+        assert w[0] < w[2] < w[3], (widths, truth_w)
+    assert np.abs(widths / truth_w - 1).max() <= 0.15, (widths, truth_w)
 
 
 def test_light_size_zero_is_step_one(gpu):

@@ -147,6 +147,17 @@ float contact_visibility(Surface s, ShadowCoord c, float d) {
 
 #include "common/blocker_search.glsl"
 
+uniform int u_second_read;  // 1: the search read again over the penumbra's own region (2b below)
+
+// No blocker found: lit but for a contact.
+float contact_only(Surface s, ShadowCoord c, BlockerSearch b, vec2 search, float texel) {
+    float v_contact = (u_contact_texels > 0) ? contact_visibility(s, c, b.d) : 1.0;
+    float contact_width = (v_contact < 1.0) ? float(2 * u_contact_texels + 1) * texel : 1e30;
+    g_debug = vec4(b.d, b.share, search.x, 0.0);
+    g_filter_width = min(2.0 * min(search.x, search.y) * texel, contact_width);
+    return v_contact;
+}
+
 float visibility(Surface s) {
     ShadowCoord c = shadow_coord(s, 0.0);
     if (!c.inside) return 1.0;
@@ -165,12 +176,17 @@ float visibility(Surface s) {
     // The narrowest feature V can have here, for light_accumulate.glsl: with no blocker, V is
     // lit over the whole search region; a contact's exact test is as sharp as its texels.
     float texel = texel_world(s.position);
-    if (b.share < BLOCKERS_MIN) {
-        float v_contact = (u_contact_texels > 0) ? contact_visibility(s, c, b.d) : 1.0;
-        float contact_width = (v_contact < 1.0) ? float(2 * u_contact_texels + 1) * texel : 1e30;
-        g_debug = vec4(b.d, b.share, search.x, 0.0);
-        g_filter_width = min(2.0 * min(search.x, search.y) * texel, contact_width);
-        return v_contact;
+    if (b.share < BLOCKERS_MIN) return contact_only(s, c, b, search, texel);
+    // 2b. Read again where blockers at z_avg can shadow the point from (step 11's second read):
+    // over the search region, sized for blockers at the near plane, the texels that count are
+    // any in front of the receiver, and the ground in front of a wall's foot, below the point in
+    // the map, pulls z_avg far towards the light and the penumbra wide, where no ray from the
+    // point to the light meets it (a grazing light's lit wall goes grey near its foot). A blocker
+    // at z_avg shadows the point only from within the light seen from the point, cut at z_avg:
+    // its penumbra's own region. With none there, the point is lit but for a contact.
+    if (u_second_read == 1) {
+        b = blocker_search(s, c.uv, clamp(penumbra_region(s, b.z_avg, size), vec2(1.0), search));
+        if (b.share < BLOCKERS_MIN) return contact_only(s, c, b, search, texel);
     }
     // 3. Similar triangles: the penumbra's width, seen on the near plane. No wider than the
     // map (a light far larger than the map's near plane, whose small blockers near the light
