@@ -124,7 +124,9 @@ class SideView:
 
 
 def make(ctx) -> Made:
-    with ctx.frame("filter_size", "contact") as (result, job):
+    # The lecture's three stages (slides 2.4-2.5) with the paper's single search: the step's
+    # second read (its knob `second_read`) would search a smaller box than the one drawn.
+    with ctx.frame("filter_size", "contact", sets=["second_read=false"]) as (result, job):
         debug = result.frame.read_target("light_debug")
         normals = result.frame.read_target("gbuffer_normal")
         zmap = light_texture(result.frame.targets["shadow_map"])[::-1]  # GL's rows, v up
@@ -167,7 +169,8 @@ def make(ctx) -> Made:
          f"{g.penumbra_receiver * g.near / g.z_r / g.texel + 1:.1f} texels"),
     ])
     caption = (
-        "For one pixel of a frame of step `filter_size` on scene `contact`: a ground point in the "
+        "For one pixel of a frame of step `filter_size` on scene `contact`, with the paper's single "
+        "search (`second_read=false`): a ground point in the "
         f"box's penumbra, at ({P[0]:.2f}, {P[1]:.2f}, {P[2]:.2f}). Top, to scale, seen along the "
         "light's vertical axis: the area light, the near plane, the row of the shadow map through "
         "the point (the box and the ground as the light sees them) and the receiver point. 1: the "
