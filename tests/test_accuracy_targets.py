@@ -19,12 +19,12 @@ _SHEXP_SHARP = ("a few harmonics hold no light a few degrees wide: the {} each c
 _MOMENTS = ("the blocker depth from four moments, the lit share placed at the receiver: too deep where "
             "lit texels lie behind it, and no estimate tried was better on every scene (docs/soft_shadows.md)")
 KNOWN = {
-    ("grazing_fence", "moment_soft", "shadow_rmse"): (0.1821, _MOMENTS),
+    ("grazing_fence", "moment_soft", "shadow_rmse"): (0.1816, _MOMENTS),
     ("grazing_fence", "csm", "leak"): (0.7245, _CSM_LEAK + " (a board nearly edge-on, 2.5 degrees)"),
     ("grazing_fence", "filter_size", "shadow_rmse"): (
-        0.102, "the board's shadow is a strip one or two pixels wide at the quick size, and two thirds of "
+        0.1014, "the board's shadow is a strip one or two pixels wide at the quick size, and two thirds of "
                "the error lie in its near end's penumbra, half a metre to two behind the board, a pixel "
-               "or two of each row (0.076 at 192 x 144)"),
+               "or two of each row (0.072 at 192 x 144)"),
     ("grazing_fence", "pcss", "shadow_rmse"): (
         0.1206, "the board's shadow is a strip one or two pixels wide at the quick size, its edges the "
                 "region's pixels (0.081 at 192 x 144)"),
@@ -33,9 +33,8 @@ KNOWN = {
     ("teapot", "shexp", "shadow_rmse"): (0.1127, _SHEXP_SHARP.format("studio's three soft boxes")),
     ("spot", "shexp@stage", "shadow_rmse"): (0.1344, _SHEXP_SHARP.format("stage's spot and soft box")),
     ("teapot", "shexp@stage", "shadow_rmse"): (0.1149, _SHEXP_SHARP.format("stage's spot and soft box")),
-    ("gap_0p5", "moment_soft", "shadow_rmse"): (0.059, _MOMENTS),
-    ("gap_1", "moment_soft", "shadow_rmse"): (0.0525, _MOMENTS),
-    ("gap_2", "moment_soft", "shadow_rmse"): (0.0446, _MOMENTS),
+    ("gap_0p5", "moment_soft", "shadow_rmse"): (0.0568, _MOMENTS),
+    ("gap_2", "moment_soft", "shadow_rmse"): (0.0415, _MOMENTS),
     ("grazing_2", "csm", "leak"): (0.2706, _CSM_LEAK),
     ("grazing_2", "moment_soft", "shadow_rmse"): (0.1248, _MOMENTS),
     ("gap_5", "moment_soft", "shadow_rmse"): (0.0497, _MOMENTS),
@@ -45,14 +44,14 @@ KNOWN = {
     ("grazing_10", "moment_soft", "shadow_rmse"): (0.0853, _MOMENTS),
     ("grazing_post", "csm", "leak"): (0.4788, _CSM_LEAK + " (the post's foot, 3 degrees)"),
     ("grazing_post", "csm+contact", "leak"): (0.1236, "the contact preset's 32 terms over ground at 3 degrees: the ground just behind the post's foot lies within a step of it"),
-    ("grazing_post", "moment_soft", "shadow_rmse"): (0.2225, _MOMENTS),
+    ("grazing_post", "moment_soft", "shadow_rmse"): (0.222, _MOMENTS),
     ("near_light", "moment_soft", "shadow_rmse"): (0.0619, _MOMENTS),
     ("deep_range", "moment_soft", "shadow_rmse"): (0.7487, "the two spheres near the light, a quarter of the map, cast dark discs where the truth is lit (mean V lit 0.83): their blocker depth from the moments of a search region as wide as the map is placed near the receiver, and their penumbra comes out a few texels wide"),
     ("thin", "csm+contact", "leak"): (0.2923, "the contact preset's 32 terms do not resolve a 0.7 % plate's gap"),
-    ("thin", "moment_soft", "shadow_rmse"): (0.2712, _MOMENTS),
+    ("thin", "moment_soft", "shadow_rmse"): (0.2711, _MOMENTS),
     ("spot", "moment_soft", "shadow_rmse"): (0.1087, _MOMENTS),
     ("teapot", "csm", "leak"): (0.1189, _CSM_LEAK + " (the spout and handle against the body)"),
-    ("teapot", "moment_soft", "shadow_rmse"): (0.0667, _MOMENTS),
+    ("teapot", "moment_soft", "shadow_rmse"): (0.0666, _MOMENTS),
 }
 
 

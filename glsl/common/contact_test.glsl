@@ -25,8 +25,11 @@ float contact_texel(ivec2 q, ivec2 size, float own, float band, float bias, out 
 const float PENUMBRA_REACH = 3.0;
 
 // PCSS over the few texels a contact's penumbra spans (Fernando 2005; common/area_light.glsl):
-// the close blockers' mean depth over the (2r + 2)^2 texels about the point's continuous
-// position t, their penumbra by similar triangles, then the exact test of each texel weighted by
+// the depth of the close blocker nearest the receiver over the (2r + 2)^2 texels about the
+// point's continuous position t, its penumbra by similar triangles (not their mean depth: a
+// blocker that runs along the light, a board nearly edge on, spans metres of depth over a few
+// texels, and their mean gives a box wider than the board is near its end, where the truth's
+// umbra is), then the exact test of each texel weighted by
 // its overlap with a box of that half size about t (at least half a texel: the bilinear blend
 // of the four texels about t, as hardware PCF does, rather than steps of whole texels).
 // Along a side where the receiver's plane falls by more than `close_fall` across a texel, the
@@ -52,12 +55,12 @@ float contact_visibility(Surface s, ShadowCoord c, vec2 slope, float gap, float 
     float band = own - c.d + gap, z;
     vec2 limit = plane_limited(vec2(reach), slope, close_fall * reach);
     ivec2 lo = ivec2(floor(t - limit)), hi = ivec2(floor(t + limit));
-    float count = 0.0, sum = 0.0;
+    float count = 0.0, nearest = 0.0;  // the close blocker nearest the receiver: the largest z
     for (int y = lo.y; y <= hi.y; ++y)
         for (int x = lo.x; x <= hi.x; ++x)
-            if (contact_texel(ivec2(x, y), size, own, band, bias, z) < 1.0) { count += 1.0; sum += z; }
+            if (contact_texel(ivec2(x, y), size, own, band, bias, z) < 1.0) { count += 1.0; nearest = max(nearest, z); }
     if (count == 0.0) return 1.0;
-    vec2 w = max(penumbra_region(s, sum / count, size) + 0.5, vec2(0.5));
+    vec2 w = max(penumbra_region(s, nearest, size) + 0.5, vec2(0.5));
     w = clamp(plane_limited(w, slope, close_fall * max(w.x, w.y)), vec2(0.05), vec2(PENUMBRA_REACH * reach));
     bias = plane_test_bias(s, c, max(w.x, w.y));
     float own_texel = contact_texel(ivec2(floor(t)), size, own, band, bias, z);
