@@ -55,18 +55,19 @@ float contact_visibility(Surface s, ShadowCoord c, vec2 slope, float gap, float 
     float band = own - c.d + gap, z;
     vec2 limit = plane_limited(vec2(reach), slope, close_fall * reach);
     ivec2 lo = ivec2(floor(t - limit)), hi = ivec2(floor(t + limit));
-    float count = 0.0, nearest = 0.0;  // the close blocker nearest the receiver: the largest z
+    bool found = false;
+    float nearest = 0.0;  // the close blocker nearest the receiver: the largest z
     for (int y = lo.y; y <= hi.y; ++y)
         for (int x = lo.x; x <= hi.x; ++x)
-            if (contact_texel(ivec2(x, y), size, own, band, bias, z) < 1.0) { count += 1.0; nearest = max(nearest, z); }
-    if (count == 0.0) return 1.0;
+            if (contact_texel(ivec2(x, y), size, own, band, bias, z) < 1.0) { found = true; nearest = max(nearest, z); }
+    if (!found) return 1.0;
     vec2 w = max(penumbra_region(s, nearest, size) + 0.5, vec2(0.5));
     w = clamp(plane_limited(w, slope, close_fall * max(w.x, w.y)), vec2(0.05), vec2(PENUMBRA_REACH * reach));
     bias = plane_test_bias(s, c, max(w.x, w.y));
     float own_texel = contact_texel(ivec2(floor(t)), size, own, band, bias, z);
     lo = ivec2(floor(t - w));
     hi = ivec2(floor(t + w));
-    float lit = 0.0, total = 0.0;
+    float lit = 0.0;  // over the box's area, 4 w.x w.y (w >= 0.05)
     for (int y = lo.y; y <= hi.y; ++y)
         for (int x = lo.x; x <= hi.x; ++x) {
             vec2 overlap = max(min(vec2(x + 1, y + 1), t + w) - max(vec2(x, y), t - w), 0.0);
@@ -76,7 +77,6 @@ float contact_visibility(Surface s, ShadowCoord c, vec2 slope, float gap, float 
             vec2 nearest_edge = max(abs(vec2(x, y) + 0.5 - t) - 0.5, 0.0);
             if (v < 1.0 && any(greaterThan(nearest_edge, penumbra_region(s, z, size)))) v = own_texel;
             lit += weight * v;
-            total += weight;
         }
-    return (total > 0.0) ? lit / total : 1.0;
+    return lit / (4.0 * w.x * w.y);
 }
